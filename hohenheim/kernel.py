@@ -1,0 +1,327 @@
+"""The fast tyre kernel: one physics step of the Hohenheim tyre model for N wheels.
+
+Everything is plain float64 arrays so numba compiles it (``@njit(cache=True)``); the same
+functions run uncompiled through :func:`plain_python` for the benchmark. Array layouts are
+given by the column constants below; :mod:`hohenheim.model` packs them from
+:class:`~hohenheim.params.TyreParams`.
+
+Per wheel and step (design brief, section 3; ISO 8855 axes in the ground plane):
+
+- reference speed ``V = max(|r_dyn*omega|, |v_x|)`` (the agricultural slip definition);
+- kinematic deflection drive ``u = (r_dyn*omega - v_x, -v_y)``;
+- spring forces ``F_s = c1*sgn(f)*|f|^c2`` (eq. 8 without damping);
+- steady-state slip ``s_st(F_sx)`` and slip angle ``a_st(F_sy)`` from the inverse curves;
+- sliding velocity parallel to the spring force with magnitude
+  ``V*sqrt(s_st^2 + tan(a_st)^2)``: it reduces exactly to eqs. 1 and 3 for pure slip;
+- deflection rate ``df/dt = u - v_sl(f)`` (eqs. 1, 3 and the combined form).
+
+Integration is linearly implicit (a Rosenbrock-Euler step): the Jacobian of ``v_sl`` with
+respect to ``f`` by finite differences, then ``(I + dt*J) df = dt*(u - v_sl(f))``. It is stable
+for the stiff cases (light load, high speed, the infinite slope of ``|f|^c2`` at zero for
+``c2 < 1``) and keeps the steady state exact. The ground cannot transmit more than friction:
+the deflection is limited so that ``|F_s| <= peak*F_z``, and the total force (spring plus
+damper) is clamped to the same bound, so at lift-off (``F_z = 0``) forces vanish and the
+deflections relax to zero. Nothing divides by ``F_z``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+from numba import njit
+
+from hohenheim import curves
+
+# Parameter columns (one row per wheel), SI units.
+P_UNLOADED_RADIUS = 0  # m
+P_ROLLING_RADIUS = 1  # m
+P_RUNOUT_AMPLITUDE = 2  # m
+P_RUNOUT_PHASE = 3  # rad
+P_MU_X = 4  # peak F_x/F_z
+P_K_X = 5  # shape of the longitudinal curve
+P_MU_Y = 6  # peak F_y/F_z
+P_K_Y = 7  # 1/rad
+P_ROLLING_RESISTANCE = 8  # f_r
+P_C1X = 9  # N/m^c2x
+P_C2X = 10
+P_C1Y = 11  # N/m^c2y
+P_C2Y = 12
+P_CZ = 13  # N/m
+P_DX = 14  # N s/m
+P_DY = 15  # N s/m
+P_DZ = 16  # N s/m
+P_CURVE_X_TABULATED = 17  # 0 exponential, 1 tabulated
+P_CURVE_Y_TABULATED = 18
+N_PARAMS = 19
+
+# Curve table rows (tables[wheel, row, point]).
+T_SLIP, T_RATIO_X, T_SLIP_ANGLE, T_RATIO_Y = 0, 1, 2, 3
+N_TABLE_ROWS = 4
+
+# Input columns.
+IN_VX = 0  # m/s, hub velocity along the wheel heading in the ground plane
+IN_VY = 1  # m/s, hub velocity lateral (ISO 8855: to the left)
+IN_OMEGA = 2  # rad/s, absolute spin rate about the axle, positive rolling forward
+IN_FZ = 3  # N, wheel load
+IN_FRICTION = 4  # friction scale of the terrain (multiplies both peaks)
+N_INPUTS = 5
+
+# State columns.
+S_FX = 0  # m, longitudinal deflection
+S_FY = 1  # m, lateral deflection
+N_STATES = 2
+
+# Output columns.
+OUT_FX = 0  # N
+OUT_FY = 1  # N
+OUT_M_ROLL = 2  # N m, rolling-resistance moment about the axle
+OUT_SLIP = 3  # (r*omega - v_x)/V
+OUT_SLIP_ANGLE = 4  # rad, atan(-v_y/|v_x|)
+OUT_DFX = 5  # m/s, deflection rates
+OUT_DFY = 6
+OUT_VSLX = 7  # m/s, sliding velocity of the tread
+OUT_VSLY = 8
+N_OUTPUTS = 9
+
+#: Largest steady-state slip and slip angle the inverse curves return.
+SLIP_MAX = 1.0
+SLIP_ANGLE_MAX = math.radians(80.0)
+#: Spin speed (r*omega, m/s) below which the rolling-resistance moment fades (tanh).
+ROLLING_RESISTANCE_FADE_SPEED = 0.05
+#: Loads below this (N) count as lift-off.
+LOAD_EPS = 1e-6
+
+
+@njit(cache=True)
+def spring_force(deflection: float, c1: float, c2: float) -> float:
+    """Nonlinear spring of eq. 8: ``c1*sgn(f)*|f|^c2`` (N for f in m)."""
+    return math.copysign(c1 * abs(deflection) ** c2, deflection)
+
+
+@njit(cache=True)
+def spring_deflection(force: float, c1: float, c2: float) -> float:
+    """Inverse of :func:`spring_force`: deflection (m) that carries ``force`` (N)."""
+    return math.copysign((abs(force) / c1) ** (1.0 / c2), force)
+
+
+@njit(cache=True)
+def steady_slip(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
+    """Magnitude of the steady-state slip belonging to a longitudinal force (N) at ``load``."""
+    if load <= LOAD_EPS:
+        return SLIP_MAX
+    ratio = abs(force) / load
+    if p[P_CURVE_X_TABULATED] > 0.5:
+        return curves.table_inverse(ratio, table[T_SLIP], table[T_RATIO_X], SLIP_MAX)
+    return curves.exponential_inverse(ratio, p[P_MU_X], p[P_K_X], SLIP_MAX)
+
+
+@njit(cache=True)
+def steady_slip_angle(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
+    """Magnitude (rad) of the steady-state slip angle belonging to a lateral force (N)."""
+    if load <= LOAD_EPS:
+        return SLIP_ANGLE_MAX
+    ratio = abs(force) / load
+    if p[P_CURVE_Y_TABULATED] > 0.5:
+        return curves.table_inverse(ratio, table[T_SLIP_ANGLE], table[T_RATIO_Y], SLIP_ANGLE_MAX)
+    return curves.exponential_inverse(ratio, p[P_MU_Y], p[P_K_Y], SLIP_ANGLE_MAX)
+
+
+@njit(cache=True)
+def sliding_velocity(
+    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float]:
+    """Sliding velocity (m/s) of the tread for deflections (m) at reference speed ``speed``.
+
+    Parallel to the spring force, magnitude ``V*sqrt(s_st^2 + tan(a_st)^2)``.
+    """
+    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
+    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    force = math.hypot(force_x, force_y)
+    if force <= 0.0 or speed <= 0.0:
+        return 0.0, 0.0
+    slip = steady_slip(force_x, load, p, table)
+    tan_angle = math.tan(steady_slip_angle(force_y, load, p, table))
+    gain = speed * math.sqrt(slip * slip + tan_angle * tan_angle) / force
+    return gain * force_x, gain * force_y
+
+
+@njit(cache=True)
+def _limit_deflection(deflection: float, limit: float, c1: float, c2: float) -> float:
+    """Deflection limited so its spring force does not exceed ``limit`` (N)."""
+    if abs(spring_force(deflection, c1, c2)) <= limit:
+        return deflection
+    return math.copysign(spring_deflection(limit, c1, c2), deflection)
+
+
+@njit(cache=True)
+def _clamp(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+@njit(cache=True)
+def wheel_step(
+    p: np.ndarray,
+    table: np.ndarray,
+    v_x: float,
+    v_y: float,
+    omega: float,
+    wheel_load: float,
+    friction_scale: float,
+    state: np.ndarray,
+    dt: float,
+    out: np.ndarray,
+) -> None:
+    """Advance one wheel's deflections ``state`` by ``dt`` (s) and write its outputs ``out``."""
+    surface_speed = p[P_ROLLING_RADIUS] * omega
+    speed = max(abs(surface_speed), abs(v_x))
+    drive_x = surface_speed - v_x
+    drive_y = -v_y
+    load = max(wheel_load, 0.0)
+    grip_load = load * max(friction_scale, 0.0)
+    limit_x = p[P_MU_X] * grip_load
+    limit_y = p[P_MU_Y] * grip_load
+
+    f_x = state[S_FX]
+    f_y = state[S_FY]
+    vsl_x, vsl_y = sliding_velocity(f_x, f_y, speed, grip_load, p, table)
+    rate_x = drive_x - vsl_x
+    rate_y = drive_y - vsl_y
+    if speed > 0.0:
+        # Linearly implicit Euler: (I + dt*J) delta = dt*rate, J = d v_sl / d f.
+        h_x = max(1e-7, 1e-4 * abs(f_x))
+        h_y = max(1e-7, 1e-4 * abs(f_y))
+        ax, ay = sliding_velocity(f_x + h_x, f_y, speed, grip_load, p, table)
+        bx, by = sliding_velocity(f_x, f_y + h_y, speed, grip_load, p, table)
+        j_xx = (ax - vsl_x) / h_x
+        j_yx = (ay - vsl_y) / h_x
+        j_xy = (bx - vsl_x) / h_y
+        j_yy = (by - vsl_y) / h_y
+        m_xx = 1.0 + dt * j_xx
+        m_xy = dt * j_xy
+        m_yx = dt * j_yx
+        m_yy = 1.0 + dt * j_yy
+        det = m_xx * m_yy - m_xy * m_yx
+        if det > 0.25 * m_xx * m_yy and m_xx > 0.0 and m_yy > 0.0:
+            delta_x = dt * (m_yy * rate_x - m_xy * rate_y) / det
+            delta_y = dt * (m_xx * rate_y - m_yx * rate_x) / det
+        else:  # weakly conditioned coupling: fall back to the diagonal implicit step
+            delta_x = dt * rate_x / max(m_xx, 1.0)
+            delta_y = dt * rate_y / max(m_yy, 1.0)
+        vsl_x += j_xx * delta_x + j_xy * delta_y
+        vsl_y += j_yx * delta_x + j_yy * delta_y
+    else:
+        delta_x = dt * rate_x
+        delta_y = dt * rate_y
+
+    new_x = _limit_deflection(f_x + delta_x, limit_x, p[P_C1X], p[P_C2X])
+    new_y = _limit_deflection(f_y + delta_y, limit_y, p[P_C1Y], p[P_C2Y])
+    rate_x = (new_x - f_x) / dt
+    rate_y = (new_y - f_y) / dt
+    state[S_FX] = new_x
+    state[S_FY] = new_y
+
+    force_x = spring_force(new_x, p[P_C1X], p[P_C2X]) + p[P_DX] * rate_x
+    force_y = spring_force(new_y, p[P_C1Y], p[P_C2Y]) + p[P_DY] * rate_y
+    out[OUT_FX] = _clamp(force_x, limit_x)
+    out[OUT_FY] = _clamp(force_y, limit_y)
+    fade_omega = ROLLING_RESISTANCE_FADE_SPEED / p[P_ROLLING_RADIUS]
+    out[OUT_M_ROLL] = (
+        -p[P_ROLLING_RESISTANCE] * p[P_ROLLING_RADIUS] * load * math.tanh(omega / fade_omega)
+    )
+    out[OUT_SLIP] = drive_x / speed if speed > 0.0 else 0.0
+    out[OUT_SLIP_ANGLE] = math.atan2(-v_y, abs(v_x))
+    out[OUT_DFX] = rate_x
+    out[OUT_DFY] = rate_y
+    out[OUT_VSLX] = vsl_x
+    out[OUT_VSLY] = vsl_y
+
+
+@njit(cache=True)
+def step_wheels(
+    params: np.ndarray,
+    tables: np.ndarray,
+    inputs: np.ndarray,
+    state: np.ndarray,
+    dt: float,
+    out: np.ndarray,
+) -> None:
+    """Advance N wheels by ``dt`` (s): ``params[N, N_PARAMS]``, ``tables[N, 4, M]``,
+    ``inputs[N, N_INPUTS]``, ``state[N, N_STATES]`` (updated in place), ``out[N, N_OUTPUTS]``.
+    """
+    for i in range(params.shape[0]):
+        wheel_step(
+            params[i],
+            tables[i],
+            inputs[i, IN_VX],
+            inputs[i, IN_VY],
+            inputs[i, IN_OMEGA],
+            inputs[i, IN_FZ],
+            inputs[i, IN_FRICTION],
+            state[i],
+            dt,
+            out[i],
+        )
+
+
+@njit(cache=True)
+def vertical_force(
+    p: np.ndarray,
+    hub_height: float,
+    hub_height_rate: float,
+    rotation_angle: float,
+    rotation_rate: float,
+) -> tuple[float, float]:
+    """Wheel load (N) and radial deflection (m) of one tyre with runout.
+
+    ``hub_height`` (m) is the hub's height above the terrain along its normal, its rate in m/s;
+    ``rotation_angle`` (rad) and ``rotation_rate`` (rad/s) are the wheel's rotation relative to
+    its hub, which carries the runout ``e(phi) = e_ro*cos(phi - phi_ro)`` around with it.
+    """
+    phase = rotation_angle - p[P_RUNOUT_PHASE]
+    deflection = p[P_UNLOADED_RADIUS] + p[P_RUNOUT_AMPLITUDE] * math.cos(phase) - hub_height
+    if deflection <= 0.0:
+        return 0.0, 0.0
+    deflection_rate = -hub_height_rate - p[P_RUNOUT_AMPLITUDE] * math.sin(phase) * rotation_rate
+    load = p[P_CZ] * deflection + p[P_DZ] * deflection_rate
+    return max(load, 0.0), deflection
+
+
+_COMPILED = (
+    "spring_force",
+    "spring_deflection",
+    "steady_slip",
+    "steady_slip_angle",
+    "sliding_velocity",
+    "_limit_deflection",
+    "_clamp",
+    "wheel_step",
+    "step_wheels",
+    "vertical_force",
+)
+
+
+@contextmanager
+def plain_python() -> Iterator[None]:
+    """Within this block, the kernel's functions (and the curves') run as plain Python.
+
+    The compiled dispatchers are untouched (numba froze their globals at compile time); only
+    the ``.py_func`` bodies are rebound, so ``step_wheels.py_func`` calls plain Python all the
+    way down. Used by the benchmark to compare the same equations compiled and interpreted.
+    """
+    here = globals()
+    saved_kernel = {name: here[name] for name in _COMPILED}
+    curve_names = ("exponential_inverse", "table_inverse", "exponential_ratio", "table_ratio")
+    saved_curves = {name: getattr(curves, name) for name in curve_names}
+    try:
+        for name, fn in saved_kernel.items():
+            here[name] = fn.py_func
+        for name, fn in saved_curves.items():
+            setattr(curves, name, fn.py_func)
+        yield
+    finally:
+        here.update(saved_kernel)
+        for name, fn in saved_curves.items():
+            setattr(curves, name, fn)

@@ -1,0 +1,144 @@
+"""The Hohenheim tyre model for N wheels at once: parameters packed, states held, one step.
+
+>>> from hohenheim import TyreModel, load_tyre
+>>> tyres = TyreModel([load_tyre("520-70R38")] * 2)
+>>> result = tyres.step(v_x=[1.0, 1.0], v_y=[0.0, -0.05], omega=[1.25, 1.25],
+...                     wheel_load=[20e3, 20e3], dt=0.002)
+>>> result.force_y.shape
+(2,)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hohenheim import kernel as k
+from hohenheim.curves import DENSE_POINTS, ExponentialCurve
+from hohenheim.params import TyreParams
+
+
+def pack_params(tyres: Sequence[TyreParams]) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter rows ``[N, N_PARAMS]`` and curve tables ``[N, 4, DENSE_POINTS]`` for the kernel."""
+    params = np.zeros((len(tyres), k.N_PARAMS))
+    tables = np.zeros((len(tyres), k.N_TABLE_ROWS, DENSE_POINTS))
+    for i, tyre in enumerate(tyres):
+        g, tg, s, d = tyre.geometry, tyre.tyre_ground, tyre.stiffness, tyre.damping
+        row = params[i]
+        row[k.P_UNLOADED_RADIUS] = g.unloaded_radius
+        row[k.P_ROLLING_RADIUS] = g.rolling_radius
+        row[k.P_RUNOUT_AMPLITUDE] = g.runout_amplitude
+        row[k.P_RUNOUT_PHASE] = g.runout_phase
+        row[k.P_ROLLING_RESISTANCE] = tg.rolling_resistance
+        row[k.P_C1X], row[k.P_C2X] = s.longitudinal_c1, s.longitudinal_c2
+        row[k.P_C1Y], row[k.P_C2Y] = s.lateral_c1, s.lateral_c2
+        row[k.P_CZ] = s.vertical
+        row[k.P_DX], row[k.P_DY], row[k.P_DZ] = d.longitudinal, d.lateral, d.vertical
+        curve_x = tg.longitudinal_curve or ExponentialCurve(
+            tg.longitudinal_peak, tg.longitudinal_shape, k.SLIP_MAX
+        )
+        curve_y = tg.lateral_curve or ExponentialCurve(
+            tg.lateral_peak, tg.lateral_shape, k.SLIP_ANGLE_MAX
+        )
+        # A tabulated curve's peak is its largest ratio: the friction limit of the deflection.
+        row[k.P_MU_X], row[k.P_K_X] = curve_x.peak, tg.longitudinal_shape
+        row[k.P_MU_Y], row[k.P_K_Y] = curve_y.peak, tg.lateral_shape
+        row[k.P_CURVE_X_TABULATED] = float(tg.longitudinal_curve is not None)
+        row[k.P_CURVE_Y_TABULATED] = float(tg.lateral_curve is not None)
+        tables[i, k.T_SLIP], tables[i, k.T_RATIO_X] = curve_x.dense()
+        tables[i, k.T_SLIP_ANGLE], tables[i, k.T_RATIO_Y] = curve_y.dense()
+    return params, tables
+
+
+@dataclass(frozen=True)
+class WheelResult:
+    """Per-wheel results of one step (arrays of N, SI units)."""
+
+    force_x: np.ndarray  # N, longitudinal tyre force (ISO 8855 x of the wheel)
+    force_y: np.ndarray  # N, lateral tyre force
+    force_z: np.ndarray  # N, wheel load
+    rolling_moment: np.ndarray  # N m, rolling-resistance moment about the axle
+    slip: np.ndarray  # 1, (r_dyn*omega - v_x)/V
+    slip_angle: np.ndarray  # rad
+    deflection_x: np.ndarray  # m
+    deflection_y: np.ndarray  # m
+    deflection_rate_x: np.ndarray  # m/s
+    deflection_rate_y: np.ndarray  # m/s
+    sliding_velocity_x: np.ndarray  # m/s
+    sliding_velocity_y: np.ndarray  # m/s
+
+
+class TyreModel:
+    """N Hohenheim tyres: packed parameters and the deflection states they carry."""
+
+    def __init__(self, tyres: Sequence[TyreParams]) -> None:
+        self.tyres = tuple(tyres)
+        self.params, self.tables = pack_params(self.tyres)
+        self.state = np.zeros((len(self.tyres), k.N_STATES))
+        self.inputs = np.zeros((len(self.tyres), k.N_INPUTS))
+        self.outputs = np.zeros((len(self.tyres), k.N_OUTPUTS))
+
+    @property
+    def n_wheels(self) -> int:
+        """Number of wheels."""
+        return len(self.tyres)
+
+    def reset(self) -> None:
+        """Relax all deflections to zero."""
+        self.state[:] = 0.0
+
+    def step(
+        self,
+        v_x: Sequence[float] | np.ndarray,
+        v_y: Sequence[float] | np.ndarray,
+        omega: Sequence[float] | np.ndarray,
+        wheel_load: Sequence[float] | np.ndarray,
+        dt: float,
+        friction_scale: Sequence[float] | np.ndarray | float = 1.0,
+    ) -> WheelResult:
+        """Advance all wheels by ``dt`` (s) with hub velocities (m/s), spin rates (rad/s) and
+        wheel loads (N); returns the forces and the state after the step."""
+        self.inputs[:, k.IN_VX] = v_x
+        self.inputs[:, k.IN_VY] = v_y
+        self.inputs[:, k.IN_OMEGA] = omega
+        self.inputs[:, k.IN_FZ] = wheel_load
+        self.inputs[:, k.IN_FRICTION] = friction_scale
+        k.step_wheels(self.params, self.tables, self.inputs, self.state, float(dt), self.outputs)
+        o = self.outputs
+        return WheelResult(
+            force_x=o[:, k.OUT_FX].copy(),
+            force_y=o[:, k.OUT_FY].copy(),
+            force_z=self.inputs[:, k.IN_FZ].copy(),
+            rolling_moment=o[:, k.OUT_M_ROLL].copy(),
+            slip=o[:, k.OUT_SLIP].copy(),
+            slip_angle=o[:, k.OUT_SLIP_ANGLE].copy(),
+            deflection_x=self.state[:, k.S_FX].copy(),
+            deflection_y=self.state[:, k.S_FY].copy(),
+            deflection_rate_x=o[:, k.OUT_DFX].copy(),
+            deflection_rate_y=o[:, k.OUT_DFY].copy(),
+            sliding_velocity_x=o[:, k.OUT_VSLX].copy(),
+            sliding_velocity_y=o[:, k.OUT_VSLY].copy(),
+        )
+
+    def vertical(
+        self,
+        hub_height: np.ndarray,
+        hub_height_rate: np.ndarray,
+        rotation_angle: np.ndarray,
+        rotation_rate: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel loads (N) and radial deflections (m) from hub heights above the terrain (m),
+        their rates (m/s) and the wheels' rotation angles (rad) and rates (rad/s)."""
+        loads = np.zeros(self.n_wheels)
+        deflections = np.zeros(self.n_wheels)
+        for i in range(self.n_wheels):
+            loads[i], deflections[i] = k.vertical_force(
+                self.params[i],
+                float(hub_height[i]),
+                float(hub_height_rate[i]),
+                float(rotation_angle[i]),
+                float(rotation_rate[i]),
+            )
+        return loads, deflections

@@ -1,0 +1,280 @@
+"""Tyre parameters in the paper's four groups, loaded from TOML and validated.
+
+A tyre file has the tables ``[geometry]``, ``[tyre_ground]``, ``[stiffness]`` and ``[damping]``
+(plus an optional top-level ``name`` and ``description``). Every key is SI; the allowed range
+and unit of each key are listed in :data:`SCHEMA`. Unknown keys, missing keys, wrong types and
+values out of range are :class:`ParameterError` naming the file, the key and the allowed range.
+
+Optional measured curves replace the exponential ones: ``[tyre_ground.longitudinal_curve]``
+with ``slip = [...]`` and ``force_ratio = [...]``, ``[tyre_ground.lateral_curve]`` with
+``slip_angle = [...]`` (rad) and ``force_ratio = [...]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from hohenheim.curves import TabulatedCurve
+
+
+class ParameterError(ValueError):
+    """A tyre parameter file or override is invalid; the message names file, key and range."""
+
+
+@dataclass(frozen=True)
+class KeySpec:
+    """Allowed range (inclusive) and unit of one parameter key."""
+
+    low: float
+    high: float
+    unit: str
+    meaning: str
+
+
+#: Group -> key -> allowed range and unit. The key order is the file's documented order.
+SCHEMA: dict[str, dict[str, KeySpec]] = {
+    "geometry": {
+        "unloaded_radius": KeySpec(0.1, 2.0, "m", "r0, unloaded tyre radius"),
+        "rolling_radius": KeySpec(0.1, 2.0, "m", "r_dyn, dynamic rolling radius"),
+        "width": KeySpec(0.05, 1.5, "m", "tyre section width"),
+        "runout_amplitude": KeySpec(0.0, 0.02, "m", "e_ro, radial runout amplitude"),
+        "runout_phase": KeySpec(-2 * math.pi, 2 * math.pi, "rad", "phi_ro, runout phase"),
+    },
+    "tyre_ground": {
+        "longitudinal_peak": KeySpec(0.01, 2.0, "1", "mu_x, peak of F_x/F_z over slip"),
+        "longitudinal_shape": KeySpec(0.1, 100.0, "1", "k_x, initial slope factor"),
+        "lateral_peak": KeySpec(0.01, 2.0, "1", "mu_y, peak of F_y/F_z over slip angle"),
+        "lateral_shape": KeySpec(0.1, 100.0, "1/rad", "k_y, initial slope factor"),
+        "rolling_resistance": KeySpec(0.0, 0.5, "1", "f_r, rolling resistance coefficient"),
+    },
+    "stiffness": {
+        "longitudinal_c1": KeySpec(1.0, 1e8, "N/m^c2", "c1x"),
+        "longitudinal_c2": KeySpec(0.5, 1.5, "1", "c2x, exponent"),
+        "lateral_c1": KeySpec(1.0, 1e8, "N/m^c2", "c1y"),
+        "lateral_c2": KeySpec(0.5, 1.5, "1", "c2y, exponent"),
+        "vertical": KeySpec(1e3, 1e8, "N/m", "c_z, vertical stiffness"),
+    },
+    "damping": {
+        "longitudinal": KeySpec(0.0, 1e6, "N s/m", "d_x"),
+        "lateral": KeySpec(0.0, 1e6, "N s/m", "d_y"),
+        "vertical": KeySpec(0.0, 1e6, "N s/m", "d_z"),
+    },
+}
+
+#: Optional measured-curve sub-tables of [tyre_ground]: name -> (abscissa key, its range).
+CURVE_TABLES: dict[str, tuple[str, float]] = {
+    "longitudinal_curve": ("slip", 1.0),
+    "lateral_curve": ("slip_angle", math.radians(80.0)),
+}
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Tyre geometry: radii and width in m, runout amplitude in m, phase in rad."""
+
+    unloaded_radius: float
+    rolling_radius: float
+    width: float
+    runout_amplitude: float
+    runout_phase: float
+
+
+@dataclass(frozen=True)
+class TyreGround:
+    """Tyre-ground characteristics: exponential curve peaks and shapes, rolling resistance."""
+
+    longitudinal_peak: float
+    longitudinal_shape: float
+    lateral_peak: float
+    lateral_shape: float
+    rolling_resistance: float
+    longitudinal_curve: TabulatedCurve | None = None
+    lateral_curve: TabulatedCurve | None = None
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Spring laws ``F = c1*sgn(f)*|f|^c2`` (c1 in N/m^c2) and vertical rate c_z in N/m."""
+
+    longitudinal_c1: float
+    longitudinal_c2: float
+    lateral_c1: float
+    lateral_c2: float
+    vertical: float
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Damping coefficients d_x, d_y, d_z in N s/m."""
+
+    longitudinal: float
+    lateral: float
+    vertical: float
+
+
+GROUP_TYPES: dict[str, type] = {
+    "geometry": Geometry,
+    "tyre_ground": TyreGround,
+    "stiffness": Stiffness,
+    "damping": Damping,
+}
+
+
+@dataclass(frozen=True)
+class TyreParams:
+    """One tyre's 13+ parameters in the paper's four groups (SI units)."""
+
+    name: str
+    geometry: Geometry
+    tyre_ground: TyreGround
+    stiffness: Stiffness
+    damping: Damping
+    source: str = "<code>"
+
+    def with_values(self, **overrides: float) -> TyreParams:
+        """A copy with ``group__key=value`` (or ``"group.key": value``) overrides, validated."""
+        updated: dict[str, dict[str, Any]] = {g: {} for g in SCHEMA}
+        for dotted, value in overrides.items():
+            group, _, key = dotted.replace("__", ".").partition(".")
+            if group not in SCHEMA or key not in SCHEMA[group]:
+                raise ParameterError(
+                    f"{self.source}: unknown tyre parameter '{dotted}'; allowed: "
+                    + ", ".join(f"{g}.{k}" for g in SCHEMA for k in SCHEMA[g])
+                )
+            updated[group][key] = _checked_number(self.source, group, key, value)
+        groups = {
+            g: dataclasses.replace(getattr(self, g), **updated[g])
+            if updated[g]
+            else getattr(self, g)
+            for g in SCHEMA
+        }
+        _check_consistency(self.source, groups["geometry"])
+        return dataclasses.replace(self, **groups)
+
+
+def _checked_number(source: str, group: str, key: str, value: Any) -> float:
+    spec = SCHEMA[group][key]
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(
+            f"{source}: [{group}] {key} must be a number in {spec.unit}, got {value!r}"
+        )
+    value = float(value)
+    if not (spec.low <= value <= spec.high):
+        raise ParameterError(
+            f"{source}: [{group}] {key} = {value:g} is out of range; allowed "
+            f"{spec.low:g} to {spec.high:g} {spec.unit} ({spec.meaning})"
+        )
+    return value
+
+
+def _check_consistency(source: str, geometry: Geometry) -> None:
+    if geometry.rolling_radius > geometry.unloaded_radius:
+        raise ParameterError(
+            f"{source}: [geometry] rolling_radius = {geometry.rolling_radius:g} m must not exceed "
+            f"unloaded_radius = {geometry.unloaded_radius:g} m"
+        )
+
+
+def _parse_curve(source: str, name: str, table: Any) -> TabulatedCurve:
+    abscissa, x_limit = CURVE_TABLES[name]
+    where = f"{source}: [tyre_ground.{name}]"
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where} must be a table with keys {abscissa}, force_ratio")
+    unknown = set(table) - {abscissa, "force_ratio"}
+    if unknown:
+        raise ParameterError(
+            f"{where}: unknown key(s) {sorted(unknown)}; allowed: {abscissa}, force_ratio"
+        )
+    for key in (abscissa, "force_ratio"):
+        values = table.get(key)
+        if not isinstance(values, list) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in values
+        ):
+            raise ParameterError(f"{where} {key} must be a list of numbers")
+    xs, ys = table[abscissa], table["force_ratio"]
+    if any(x < 0 or x > x_limit for x in xs) or any(y < 0 or y > 2.0 for y in ys):
+        raise ParameterError(
+            f"{where}: {abscissa} must lie in 0 to {x_limit:.4g} and force_ratio in 0 to 2"
+        )
+    try:
+        return TabulatedCurve(tuple(map(float, xs)), tuple(map(float, ys)))
+    except ValueError as err:
+        raise ParameterError(f"{where}: {err}") from None
+
+
+def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams:
+    """Validate a parsed tyre file (as from ``tomllib``) and build :class:`TyreParams`."""
+    allowed_top = {"name", "description", *SCHEMA}
+    unknown = set(data) - allowed_top
+    if unknown:
+        raise ParameterError(
+            f"{source}: unknown top-level key(s) {sorted(unknown)}; allowed: "
+            + ", ".join(sorted(allowed_top))
+        )
+    groups: dict[str, Any] = {}
+    for group, keys in SCHEMA.items():
+        table = data.get(group)
+        if not isinstance(table, dict):
+            raise ParameterError(f"{source}: missing table [{group}] with keys {', '.join(keys)}")
+        curves = {n: table[n] for n in CURVE_TABLES if group == "tyre_ground" and n in table}
+        unknown = set(table) - set(keys) - set(curves)
+        if unknown:
+            raise ParameterError(
+                f"{source}: [{group}] unknown key(s) {sorted(unknown)}; allowed: " + ", ".join(keys)
+            )
+        values: dict[str, Any] = {}
+        for key in keys:
+            if key not in table:
+                spec = keys[key]
+                raise ParameterError(
+                    f"{source}: [{group}] missing key {key} ({spec.meaning}, "
+                    f"{spec.low:g} to {spec.high:g} {spec.unit})"
+                )
+            values[key] = _checked_number(source, group, key, table[key])
+        for name, curve in curves.items():
+            values[name] = _parse_curve(source, name, curve)
+        groups[group] = GROUP_TYPES[group](**values)
+    _check_consistency(source, groups["geometry"])
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise ParameterError(f"{source}: name must be a string")
+    return TyreParams(name=name, source=source, **groups)
+
+
+def shipped_tyres() -> list[str]:
+    """Names of the tyre files shipped in ``hohenheim/tyres``."""
+    folder = resources.files("hohenheim") / "tyres"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_tyre(name_or_path: str | Path) -> TyreParams:
+    """Load a shipped tyre by name (e.g. ``"520-70R38"``) or a TOML file by path."""
+    text: str
+    source: str
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        source = str(candidate)
+        try:
+            text = candidate.read_text()
+        except OSError as err:
+            raise ParameterError(f"{source}: cannot read tyre file ({err.strerror})") from None
+    else:
+        resource = resources.files("hohenheim") / "tyres" / f"{name_or_path}.toml"
+        if not resource.is_file():
+            raise ParameterError(
+                f"unknown tyre '{name_or_path}': not a file, and not one of the shipped tyres "
+                f"({', '.join(shipped_tyres())})"
+            )
+        source = f"hohenheim/tyres/{name_or_path}.toml"
+        text = resource.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{source}: not valid TOML ({err})") from None
+    return params_from_dict(data, source)

@@ -1,0 +1,202 @@
+"""The virtual single wheel tester: one tyre driven kinematically, as on the paper's rig.
+
+The paper validated the model by feeding the measured hub velocities, wheel load and slip
+angle as inputs. Here the same inputs come from a programme (a steering ramp, a slip sweep) or
+from a measurement file, and the tyre model turns them into forces.
+
+Kinematics: the wheel travels at speed ``v`` along a course at slip angle ``a`` to its heading,
+so ``v_x = v*cos(a)``, ``v_y = -v*sin(a)`` (ISO 8855: positive slip angle gives positive,
+leftward lateral force). A longitudinal slip ``s`` sets the spin rate through the agricultural
+definition: driven (``s >= 0``) ``r*omega = v_x/(1 - s)``, braked (``s < 0``)
+``r*omega = v_x*(1 + s)``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hohenheim.model import TyreModel
+from hohenheim.params import ParameterError, TyreParams
+
+#: Columns of ``timeseries.csv`` (SI units: s, m/s, rad/s, N, m; the slip angle in degrees).
+COLUMNS = (
+    "t",
+    "v_x",
+    "v_y",
+    "omega",
+    "slip",
+    "slip_angle_deg",
+    "F_x",
+    "F_y",
+    "F_z",
+    "f_x",
+    "f_y",
+    "v_sl_x",
+    "v_sl_y",
+)
+
+
+@dataclass(frozen=True)
+class RigInputs:
+    """Time histories fed to the rig (arrays of equal length; s, m/s, rad/s, N)."""
+
+    t: np.ndarray
+    v_x: np.ndarray
+    v_y: np.ndarray
+    omega: np.ndarray
+    wheel_load: np.ndarray
+
+
+def spin_rate_for_slip(slip: np.ndarray, v_x: np.ndarray, rolling_radius: float) -> np.ndarray:
+    """Spin rate (rad/s) that gives longitudinal slip ``slip`` at hub speed ``v_x`` (m/s)."""
+    slip = np.clip(np.asarray(slip, dtype=float), -1.0, 0.999)
+    surface_speed = np.where(slip >= 0.0, v_x / (1.0 - slip), v_x * (1.0 + slip))
+    return surface_speed / rolling_radius
+
+
+def _course(t: np.ndarray, speed: float, slip_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return speed * np.cos(slip_angle) * np.ones_like(t), -speed * np.sin(slip_angle)
+
+
+def steer_ramp(
+    tyre: TyreParams,
+    speed: float,
+    steer_rate: float,
+    final_angle: float,
+    wheel_load: float = 20e3,
+    dt: float = 0.002,
+    hold: float | None = None,
+) -> RigInputs:
+    """Pulled (free-rolling, zero-slip) wheel whose slip angle ramps at ``steer_rate`` (rad/s)
+    to ``final_angle`` (rad), then holds for ``hold`` s (default: four relaxation times)."""
+    if speed <= 0 or steer_rate <= 0:
+        raise ParameterError("steer-ramp: speed and steer rate must be positive")
+    ramp = abs(final_angle) / steer_rate
+    if hold is None:
+        # Hold long enough for the lateral force to settle: ~4 relaxation lengths of travel.
+        relaxation = tyre.tyre_ground.lateral_peak * tyre.tyre_ground.lateral_shape * wheel_load
+        relaxation /= tyre.stiffness.lateral_c1
+        hold = max(2.0, 4.0 * relaxation / speed)
+    t = np.arange(0.0, ramp + hold + 0.5 * dt, dt)
+    angle = np.sign(final_angle) * np.minimum(steer_rate * t, abs(final_angle))
+    v_x, v_y = _course(t, speed, angle)
+    omega = v_x / tyre.geometry.rolling_radius
+    return RigInputs(t, v_x, v_y, omega, np.full_like(t, wheel_load))
+
+
+def slip_sweep(
+    tyre: TyreParams,
+    speed: float,
+    slip_angle: float,
+    slip_from: float,
+    slip_to: float,
+    duration: float,
+    wheel_load: float = 20e3,
+    dt: float = 0.002,
+    lead_in: float = 0.0,
+) -> RigInputs:
+    """Wheel at constant ``slip_angle`` (rad) whose slip goes linearly from ``slip_from`` to
+    ``slip_to`` in ``duration`` s, after ``lead_in`` s held at ``slip_from``."""
+    if speed <= 0 or duration <= 0:
+        raise ParameterError("slip-sweep: speed and duration must be positive")
+    for name, value in (("slip-from", slip_from), ("slip-to", slip_to)):
+        if not -1.0 <= value < 1.0:
+            raise ParameterError(f"slip-sweep: --{name} = {value:g} must lie in [-1, 1)")
+    t = np.arange(0.0, lead_in + duration + 0.5 * dt, dt)
+    progress = np.clip((t - lead_in) / duration, 0.0, 1.0)
+    slip = slip_from + (slip_to - slip_from) * progress
+    v_x, v_y = _course(t, speed, np.full_like(t, slip_angle))
+    omega = spin_rate_for_slip(slip, v_x, tyre.geometry.rolling_radius)
+    return RigInputs(t, v_x, v_y, omega, np.full_like(t, wheel_load))
+
+
+def read_measurement(path: str | Path) -> RigInputs:
+    """Rig inputs from a CSV file with header ``t,v_x,v_y,omega,F_z`` (SI units).
+
+    Rows must have increasing, uniformly spaced time; errors name the file, row and column.
+    """
+    path = Path(path)
+    required = ("t", "v_x", "v_y", "omega", "F_z")
+    try:
+        handle = path.open(newline="")
+    except OSError as err:
+        raise ParameterError(f"{path}: cannot read measurement file ({err.strerror})") from None
+    with handle:
+        reader = csv.DictReader(handle)
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        missing = [c for c in required if c not in header]
+        if missing:
+            raise ParameterError(
+                f"{path}: missing column(s) {', '.join(missing)}; the header must contain "
+                + ",".join(required)
+            )
+        rows: list[list[float]] = []
+        for number, row in enumerate(reader, start=2):
+            row = {(k or "").strip(): v for k, v in row.items()}
+            values = []
+            for column in required:
+                try:
+                    value = float(row[column])
+                except (TypeError, ValueError):
+                    raise ParameterError(
+                        f"{path}: row {number}, column {column}: {row.get(column)!r} is not a "
+                        "number"
+                    ) from None
+                if not math.isfinite(value):
+                    raise ParameterError(f"{path}: row {number}, column {column} is not finite")
+                values.append(value)
+            if values[4] < 0:
+                raise ParameterError(f"{path}: row {number}, column F_z must be >= 0 N")
+            rows.append(values)
+    if len(rows) < 2:
+        raise ParameterError(f"{path}: needs at least 2 data rows")
+    data = np.array(rows)
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        bad = int(np.argmax(steps <= 0)) + 3
+        raise ParameterError(f"{path}: row {bad}, column t: time must increase")
+    return RigInputs(*(data[:, i] for i in range(5)))
+
+
+@dataclass(frozen=True)
+class RigResult:
+    """A rig run: its inputs and the model's outputs, column by column (see :data:`COLUMNS`)."""
+
+    columns: dict[str, np.ndarray]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def write_csv(self, path: str | Path) -> None:
+        """Write ``timeseries.csv`` with the columns of :data:`COLUMNS`."""
+        data = np.column_stack([self.columns[c] for c in COLUMNS])
+        np.savetxt(path, data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.9g")
+
+
+def run(tyre: TyreParams, inputs: RigInputs) -> RigResult:
+    """Feed the inputs to one tyre, one step per sample (time step from the time column)."""
+    model = TyreModel([tyre])
+    n = len(inputs.t)
+    out = {c: np.zeros(n) for c in COLUMNS}
+    out["t"][:] = inputs.t
+    for i in range(n):
+        dt = inputs.t[i] - inputs.t[i - 1] if i > 0 else (inputs.t[1] - inputs.t[0])
+        r = model.step(
+            inputs.v_x[i : i + 1],
+            inputs.v_y[i : i + 1],
+            inputs.omega[i : i + 1],
+            inputs.wheel_load[i : i + 1],
+            dt,
+        )
+        out["F_x"][i], out["F_y"][i] = r.force_x[0], r.force_y[0]
+        out["slip"][i], out["slip_angle_deg"][i] = r.slip[0], math.degrees(r.slip_angle[0])
+        out["f_x"][i], out["f_y"][i] = r.deflection_x[0], r.deflection_y[0]
+        out["v_sl_x"][i], out["v_sl_y"][i] = r.sliding_velocity_x[0], r.sliding_velocity_y[0]
+    out["v_x"][:], out["v_y"][:] = inputs.v_x, inputs.v_y
+    out["omega"][:], out["F_z"][:] = inputs.omega, inputs.wheel_load
+    return RigResult(out)
