@@ -1,0 +1,715 @@
+"""Terrain for the tractor simulator: one representation for every ground surface.
+
+Frames follow ISO 8855 (x forward, y left, z up); all quantities are SI (m, rad).
+
+Representation
+--------------
+Every terrain is a plane plus a regular height grid::
+
+    z(x, y) = grade_x * x + grade_y * y + grid(x, y)
+
+* ``grade_x``, ``grade_y`` are rise over run (a "15 % slope" is a grade of 0.15).
+* ``grid`` is ``heights[ix, iy]`` (float64, C-contiguous, at least 2 x 2) at the nodes
+  ``x = x0 + ix * dx``, ``y = y0 + iy * dy``, interpolated bilinearly inside the grid.
+* **Outside the grid the grid contributes 0** (flat continuation of the plane). Every
+  constructor in this module pads its grid with zero-valued border nodes, so the surface is
+  continuous across the grid border. A hand-built grid with non-zero borders has a step there.
+* ``friction_scale`` multiplies the tyre's friction coefficients (mu_x, mu_y) on this terrain.
+
+The normal is the unit vector ``(-dz/dx, -dz/dy, 1) / norm``, from the plane grade plus the
+gradient of the bilinear patch the point lies in (the cell is chosen by ``floor``, so on a
+node line the cell on the +x / +y side is used; the normal of a bilinear surface jumps across
+cell lines, its height does not).
+
+Hot path
+--------
+``Terrain.packed()`` gives ``(header, heights)`` with
+``header = [grade_x, grade_y, x0, y0, dx, dy, friction_scale]``; the numba kernels
+``ground_height_normal`` and ``footprint_ground`` take that form and can be called from other
+``numba.njit`` code (the MuJoCo coupling) without Python overhead.
+
+Footprint averaging
+-------------------
+``footprint_ground`` returns the effective ground a tyre sees: the mean terrain height over
+``n_samples`` points along the wheel heading between -half_length and +half_length around the
+contact centre (midpoint rule: one sample at the centre of each of ``n_samples`` equal
+sub-segments, so ``n_samples = 1`` is the centre alone), and the mean of the sample normals,
+renormalised. Rationale: over a cleat shorter than the contact patch the vertical force must
+rise over the patch length as the tyre envelops the obstacle, rather than jump when the
+contact centre crosses the edge; on flat or uniformly sloped ground the mean equals the centre
+value (the midpoint rule is exact for linear fields), so the static deflection is unchanged.
+
+Renderer
+--------
+``heightfield_grid`` samples a terrain on a regular grid as ``z[ny, nx]``: row index = y,
+column index = x, rows in increasing y. This is the layout of MuJoCo's ``hfield_data``
+(row-major, ``nrow`` along y, ``ncol`` along x, row 0 at the -y edge).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numba
+import numpy as np
+
+__all__ = [
+    "ISO8608_GD_N0",
+    "Terrain",
+    "TerrainError",
+    "bump",
+    "combine",
+    "flat",
+    "footprint_ground",
+    "ground_height_normal",
+    "heightfield_grid",
+    "iso8608",
+    "profile_csv",
+    "with_grade",
+]
+
+#: ISO 8608 geometric-mean displacement PSD Gd(n0) per road class, m^3, at n0 = 0.1 cycles/m.
+ISO8608_GD_N0: dict[str, float] = {cls: 16e-6 * 4.0**i for i, cls in enumerate("ABCDEFGH")}
+#: ISO 8608 spatial-frequency band, cycles/m (wavelengths about 90 m down to 0.35 m).
+ISO8608_BAND: tuple[float, float] = (0.011, 2.83)
+#: Lateral extent (m) a full-width bump covers; wider than any tractor track plus tyre width.
+FULL_WIDTH_Y: tuple[float, float] = (-5.0, 5.0)
+#: Lateral ramp (m) from full height to zero outside a full-width bump.
+FULL_WIDTH_EDGE_RAMP = 0.5
+#: Length (m) of the smooth fade-in / fade-out at the ends of generated and measured roads.
+ROAD_FADE_LENGTH = 5.0
+
+HEADER_FIELDS = ("grade_x", "grade_y", "x0", "y0", "dx", "dy", "friction_scale")
+
+
+class TerrainError(ValueError):
+    """Invalid terrain input (bad parameters or a malformed profile file)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A plane ``z = grade_x*x + grade_y*y`` plus a bilinear height grid (see module doc).
+
+    ``heights[ix, iy]`` (m) sits at ``(x0 + ix*dx, y0 + iy*dy)``; the grid contributes 0
+    outside its extent. The stored array is a read-only float64 C-contiguous copy.
+    ``eq=False``: terrains compare by identity (array fields have no scalar equality).
+    """
+
+    grade_x: float
+    grade_y: float
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    heights: np.ndarray
+    friction_scale: float = 1.0
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        heights = np.array(self.heights, dtype=np.float64, order="C", copy=True)
+        if heights.ndim != 2 or heights.shape[0] < 2 or heights.shape[1] < 2:
+            raise TerrainError(f"heights must be a 2-D grid of at least 2 x 2, got {heights.shape}")
+        if not np.all(np.isfinite(heights)):
+            raise TerrainError("heights must be finite")
+        for name in ("grade_x", "grade_y", "x0", "y0", "dx", "dy", "friction_scale"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise TerrainError(f"{name} must be finite, got {value}")
+            object.__setattr__(self, name, value)
+        if self.dx <= 0.0 or self.dy <= 0.0:
+            raise TerrainError(f"grid spacings must be positive, got dx={self.dx}, dy={self.dy}")
+        if self.friction_scale < 0.0:
+            raise TerrainError(f"friction_scale must be >= 0, got {self.friction_scale}")
+        heights.setflags(write=False)
+        object.__setattr__(self, "heights", heights)
+
+    @property
+    def x_extent(self) -> tuple[float, float]:
+        """(x_min, x_max) of the grid, m."""
+        return self.x0, self.x0 + (self.heights.shape[0] - 1) * self.dx
+
+    @property
+    def y_extent(self) -> tuple[float, float]:
+        """(y_min, y_max) of the grid, m."""
+        return self.y0, self.y0 + (self.heights.shape[1] - 1) * self.dy
+
+    def packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(header, heights)`` for the numba kernels; header order is ``HEADER_FIELDS``."""
+        header = np.array([getattr(self, name) for name in HEADER_FIELDS], dtype=np.float64)
+        return header, self.heights
+
+    def grid_height_gradient(
+        self, x: np.ndarray, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Grid part only: height (m) and its gradient (dz/dx, dz/dy) at (x, y), vectorised."""
+        return _grid_height_gradient_numpy(self, np.asarray(x, float), np.asarray(y, float))
+
+    def height(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Terrain height z (m) at (x, y) (m), vectorised numpy (broadcasts x against y)."""
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        grid_z, _, _ = self.grid_height_gradient(x, y)
+        return self.grade_x * x + self.grade_y * y + grid_z
+
+    def normal(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Unit upward terrain normal at (x, y), shape ``(..., 3)``."""
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        _, dzdx, dzdy = self.grid_height_gradient(x, y)
+        slope = np.stack([-(self.grade_x + dzdx), -(self.grade_y + dzdy), np.ones_like(x)], -1)
+        return slope / np.linalg.norm(slope, axis=-1, keepdims=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Evaluation: numpy (vectorised, for plots and tests) and numba (hot path)
+# ---------------------------------------------------------------------------------------------
+
+
+def _cell_index_numpy(u: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell index, fraction in cell and inside-mask for grid coordinate ``u`` (in cells)."""
+    inside = (u >= 0.0) & (u <= n_nodes - 1)
+    u_safe = np.where(inside, u, 0.0)
+    index = np.minimum(np.floor(u_safe).astype(np.int64), n_nodes - 2)
+    return index, u_safe - index, inside
+
+
+def _grid_height_gradient_numpy(
+    terrain: Terrain, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    nx, ny = terrain.heights.shape
+    with np.errstate(over="ignore", invalid="ignore"):
+        ix, fx, inside_x = _cell_index_numpy((x - terrain.x0) / terrain.dx, nx)
+        iy, fy, inside_y = _cell_index_numpy((y - terrain.y0) / terrain.dy, ny)
+    h = terrain.heights
+    h00, h10 = h[ix, iy], h[ix + 1, iy]
+    h01, h11 = h[ix, iy + 1], h[ix + 1, iy + 1]
+    inside = inside_x & inside_y
+    z = (1 - fx) * (1 - fy) * h00 + fx * (1 - fy) * h10 + (1 - fx) * fy * h01 + fx * fy * h11
+    dzdx = ((1 - fy) * (h10 - h00) + fy * (h11 - h01)) / terrain.dx
+    dzdy = ((1 - fx) * (h01 - h00) + fx * (h11 - h10)) / terrain.dy
+    return np.where(inside, z, 0.0), np.where(inside, dzdx, 0.0), np.where(inside, dzdy, 0.0)
+
+
+@numba.njit(cache=True)
+def _grid_height_gradient(
+    header: np.ndarray, heights: np.ndarray, x: float, y: float
+) -> tuple[float, float, float]:
+    """Grid part: (z, dz/dx, dz/dy) at (x, y); zeros outside the grid (or for NaN input)."""
+    nx, ny = heights.shape
+    dx, dy = header[4], header[5]
+    u = (x - header[2]) / dx
+    v = (y - header[3]) / dy
+    if not (u >= 0.0 and u <= nx - 1 and v >= 0.0 and v <= ny - 1):
+        return 0.0, 0.0, 0.0
+    ix = min(int(math.floor(u)), nx - 2)
+    iy = min(int(math.floor(v)), ny - 2)
+    fx = u - ix
+    fy = v - iy
+    h00 = heights[ix, iy]
+    h10 = heights[ix + 1, iy]
+    h01 = heights[ix, iy + 1]
+    h11 = heights[ix + 1, iy + 1]
+    z = (1 - fx) * (1 - fy) * h00 + fx * (1 - fy) * h10 + (1 - fx) * fy * h01 + fx * fy * h11
+    dzdx = ((1 - fy) * (h10 - h00) + fy * (h11 - h01)) / dx
+    dzdy = ((1 - fx) * (h01 - h00) + fx * (h11 - h10)) / dy
+    return z, dzdx, dzdy
+
+
+@numba.njit(cache=True)
+def ground_height_normal(
+    header: np.ndarray, heights: np.ndarray, x: float, y: float
+) -> tuple[float, float, float, float]:
+    """Terrain height z (m) at (x, y) (m) and the unit normal: ``(z, n_x, n_y, n_z)``."""
+    grid_z, grid_dzdx, grid_dzdy = _grid_height_gradient(header, heights, x, y)
+    z = header[0] * x + header[1] * y + grid_z
+    sx = header[0] + grid_dzdx
+    sy = header[1] + grid_dzdy
+    inv_norm = 1.0 / math.sqrt(sx * sx + sy * sy + 1.0)
+    return z, -sx * inv_norm, -sy * inv_norm, inv_norm
+
+
+@numba.njit(cache=True)
+def footprint_ground(
+    header: np.ndarray,
+    heights: np.ndarray,
+    x: float,
+    y: float,
+    heading_x: float,
+    heading_y: float,
+    half_length: float,
+    n_samples: int,
+) -> tuple[float, float, float, float]:
+    """Effective ground under a tyre: ``(z_eff, n_x, n_y, n_z)`` (m, unit normal).
+
+    Mean height and renormalised mean normal over ``n_samples`` midpoint-rule samples along
+    the unit heading ``(heading_x, heading_y)`` from -half_length to +half_length (m) around
+    (x, y). ``n_samples <= 1`` evaluates the centre only.
+    """
+    if n_samples <= 1:
+        return ground_height_normal(header, heights, x, y)
+    z_sum = 0.0
+    nx_sum = 0.0
+    ny_sum = 0.0
+    nz_sum = 0.0
+    for k in range(n_samples):
+        s = half_length * (2.0 * k + 1.0 - n_samples) / n_samples
+        z, n_x, n_y, n_z = ground_height_normal(
+            header, heights, x + s * heading_x, y + s * heading_y
+        )
+        z_sum += z
+        nx_sum += n_x
+        ny_sum += n_y
+        nz_sum += n_z
+    inv_norm = 1.0 / math.sqrt(nx_sum * nx_sum + ny_sum * ny_sum + nz_sum * nz_sum)
+    return z_sum / n_samples, nx_sum * inv_norm, ny_sum * inv_norm, nz_sum * inv_norm
+
+
+def footprint_ground_numpy(
+    terrain: Terrain,
+    x: float,
+    y: float,
+    heading_x: float,
+    heading_y: float,
+    half_length: float,
+    n_samples: int,
+) -> tuple[float, np.ndarray]:
+    """Numpy twin of ``footprint_ground`` (for tests): ``(z_eff, unit normal[3])``."""
+    n = max(int(n_samples), 1)
+    s = half_length * (2.0 * np.arange(n) + 1.0 - n) / n if n > 1 else np.zeros(1)
+    xs, ys = x + s * heading_x, y + s * heading_y
+    normal_sum = terrain.normal(xs, ys).sum(axis=0)
+    return float(terrain.height(xs, ys).mean()), normal_sum / np.linalg.norm(normal_sum)
+
+
+# ---------------------------------------------------------------------------------------------
+# Constructors
+# ---------------------------------------------------------------------------------------------
+
+
+def flat(grade_x: float = 0.0, grade_y: float = 0.0, friction_scale: float = 1.0) -> Terrain:
+    """A plane ``z = grade_x*x + grade_y*y`` (grades rise/run) with an empty 2 x 2 zero grid."""
+    return Terrain(
+        grade_x=grade_x,
+        grade_y=grade_y,
+        x0=0.0,
+        y0=0.0,
+        dx=1.0,
+        dy=1.0,
+        heights=np.zeros((2, 2)),
+        friction_scale=friction_scale,
+        description=f"flat, grade ({grade_x:g}, {grade_y:g})",
+    )
+
+
+def with_grade(terrain: Terrain, grade_x: float = 0.0, grade_y: float = 0.0) -> Terrain:
+    """The same terrain tilted: its plane grades replaced by ``grade_x``, ``grade_y``."""
+    description = f"{terrain.description}, grade ({grade_x:g}, {grade_y:g})"
+    return replace(terrain, grade_x=grade_x, grade_y=grade_y, description=description)
+
+
+def _box_axis(start: float, end: float, max_step: float) -> tuple[float, float, np.ndarray]:
+    """Nodes for a box [start, end] with sharp edges: ``(origin, step, profile)``.
+
+    The step divides the box length exactly (step <= max_step); nodes sit at cell centres
+    inside the box (value 1) with one zero node beyond each edge, so the bilinear ramp spans
+    one cell centred on each edge and the profile's integral is exactly ``end - start``.
+    """
+    n_inside = max(int(math.ceil((end - start) / max_step - 1e-9)), 1)
+    step = (end - start) / n_inside
+    profile = np.zeros(n_inside + 2)
+    profile[1:-1] = 1.0
+    return start - 0.5 * step, step, profile
+
+
+def _cosine_axis(start: float, length: float, max_step: float) -> tuple[float, float, np.ndarray]:
+    """Nodes for a (1 - cos)/2 bump of unit height over [start, start + length]."""
+    n_cells = max(int(math.ceil(length / max_step - 1e-9)), 2)
+    step = length / n_cells
+    phase = 2.0 * np.pi * np.arange(n_cells + 1) / n_cells
+    profile = 0.5 * (1.0 - np.cos(phase))
+    profile[[0, -1]] = 0.0
+    return start, step, profile
+
+
+def _full_width_axis() -> tuple[float, float, np.ndarray]:
+    """Lateral nodes covering FULL_WIDTH_Y at unit height, ramping to zero just outside it."""
+    step = FULL_WIDTH_EDGE_RAMP
+    y_min, y_max = FULL_WIDTH_Y
+    n_inside = int(round((y_max - y_min) / step)) + 1
+    profile = np.zeros(n_inside + 2)
+    profile[1:-1] = 1.0
+    return y_min - step, step, profile
+
+
+def bump(
+    position_x: float,
+    height: float,
+    length: float,
+    shape: str = "cosine",
+    lateral_extent: tuple[float, float] | None = None,
+    friction_scale: float = 1.0,
+    resolution: float = 0.01,
+) -> Terrain:
+    """A single bump across the track, occupying x in [position_x, position_x + length] (m).
+
+    ``shape="cosine"``: profile ``height * (1 - cos(2 pi (x - position_x) / length)) / 2``.
+    ``shape="cleat"``: a box of ``height`` and ``length``; its edges are bilinear ramps one
+    grid cell (<= ``resolution``) wide, centred on the nominal edges, so the cleat's
+    cross-section area is exactly ``height * length``.
+    ``lateral_extent=(y_min, y_max)`` bounds the bump laterally with sharp edges (same rule);
+    ``None`` covers y in [-5, 5] m, ramping to zero within 0.5 m outside.
+    """
+    if not (length > 0.0 and resolution > 0.0 and math.isfinite(height)):
+        raise TerrainError(
+            f"bump needs length > 0, resolution > 0 and finite height, got "
+            f"length={length}, resolution={resolution}, height={height}"
+        )
+    if shape == "cosine":
+        x0, dx, profile_x = _cosine_axis(position_x, length, resolution)
+    elif shape == "cleat":
+        x0, dx, profile_x = _box_axis(position_x, position_x + length, resolution)
+    else:
+        raise TerrainError(f"bump shape must be 'cosine' or 'cleat', got {shape!r}")
+    if lateral_extent is None:
+        y0, dy, profile_y = _full_width_axis()
+    else:
+        y_min, y_max = (float(v) for v in lateral_extent)
+        if not y_max > y_min:
+            raise TerrainError(
+                f"lateral_extent must be (y_min, y_max) with y_max > y_min, got {lateral_extent}"
+            )
+        y0, dy, profile_y = _box_axis(y_min, y_max, resolution)
+    return Terrain(
+        grade_x=0.0,
+        grade_y=0.0,
+        x0=x0,
+        y0=y0,
+        dx=dx,
+        dy=dy,
+        heights=height * np.outer(profile_x, profile_y),
+        friction_scale=friction_scale,
+        description=f"{shape} bump {height:g} m high, {length:g} m long at x={position_x:g} m",
+    )
+
+
+def _two_track_grid(
+    left: np.ndarray, right: np.ndarray, track_width: float, lanes_y: tuple[float, float]
+) -> tuple[float, float, np.ndarray]:
+    """Lateral layout for two track profiles: ``(y0, dy, heights[nx, ny])``.
+
+    Nodes at ``y = -track_width/2 + k * track_width``: the right track (y < 0) at
+    -track_width/2, the left at +track_width/2, linear in between, held constant outwards,
+    and zero at the outermost node on each side, the first node at or beyond ``lanes_y``.
+    """
+    y_min, y_max = (float(v) for v in lanes_y)
+    half = 0.5 * track_width
+    if not (track_width > 0.0 and y_min < -half and y_max > half):
+        raise TerrainError(
+            f"need track_width > 0 and lanes_y beyond +-track_width/2, got "
+            f"track_width={track_width}, lanes_y={lanes_y}"
+        )
+    k_min = int(math.floor((y_min + half) / track_width + 1e-9))
+    k_max = int(math.ceil((y_max + half) / track_width - 1e-9))
+    n_right_nodes, n_left_nodes = -k_min, k_max - 1  # zero node excluded, track node included
+    columns = [np.zeros_like(left)]
+    columns += [right] * n_right_nodes + [left] * n_left_nodes
+    columns.append(np.zeros_like(left))
+    return -half + k_min * track_width, track_width, np.stack(columns, axis=1)
+
+
+def _fade_window(x_rel: np.ndarray, total_length: float, fade_length: float) -> np.ndarray:
+    """Smooth (1 - cos)/2 fade from 0 to 1 over ``fade_length`` at both ends, 1 between."""
+    fade = min(fade_length, 0.25 * total_length)
+    ramp_in = np.clip(x_rel / fade, 0.0, 1.0)
+    ramp_out = np.clip((total_length - x_rel) / fade, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * np.minimum(ramp_in, ramp_out)))
+
+
+def _random_phase_spectrum(rng: np.random.Generator, amplitudes: np.ndarray) -> np.ndarray:
+    """Complex one-sided spectrum with the given amplitudes and uniform random phases."""
+    phases = rng.uniform(0.0, 2.0 * np.pi, size=amplitudes.shape)
+    return amplitudes * np.exp(1j * phases)
+
+
+def iso8608(
+    road_class: str,
+    length_m: float,
+    seed: int,
+    track_width: float = 1.9,
+    coherence: float = 0.0,
+    dx: float = 0.05,
+    start_x: float = 0.0,
+    n0: float = 0.1,
+    waviness: float = 2.0,
+    lanes_y: tuple[float, float] = (-5.0, 5.0),
+    band: tuple[float, float] = ISO8608_BAND,
+    friction_scale: float = 1.0,
+) -> Terrain:
+    """ISO 8608 random road of class 'A'..'H' over x in [start_x, start_x + length_m] (m).
+
+    Displacement PSD (one-sided, m^3): ``Gd(n) = Gd(n0) * (n / n0) ** -waviness`` in the band
+    ``band`` (cycles/m), clipped to ``[1 / length, 1 / (2 dx)]``. Each track is a sum of
+    harmonics at ``n_k = k / (N dx)`` with amplitude ``sqrt(2 Gd(n_k) dn)`` and uniform random
+    phase (the ISO 8608 harmonic method; inverse FFT), from ``numpy.random.default_rng(seed)``.
+    The right track (y = -track_width/2) is ``c * left + sqrt(1 - c^2) * independent`` with
+    ``c = coherence`` (frequency independent; c = 1 gives identical tracks). Both tracks fade
+    in and out smoothly over the first and last 5 m (or a quarter of the length) so the grid
+    meets the flat ground continuously. Laterally see ``_two_track_grid``.
+    """
+    road_class = road_class.upper()
+    if road_class not in ISO8608_GD_N0:
+        raise TerrainError(f"ISO 8608 road class must be one of A..H, got {road_class!r}")
+    if not (length_m > 0.0 and dx > 0.0 and 0.0 <= coherence <= 1.0 and n0 > 0.0):
+        raise TerrainError(
+            f"need length_m > 0, dx > 0, 0 <= coherence <= 1 and n0 > 0, got "
+            f"length_m={length_m}, dx={dx}, coherence={coherence}, n0={n0}"
+        )
+    n_points = int(math.ceil(length_m / dx - 1e-9)) + 1
+    frequencies = np.fft.rfftfreq(n_points, d=dx)  # cycles/m
+    d_n = 1.0 / (n_points * dx)
+    n_low, n_high = max(band[0], 1.0 / length_m), min(band[1], 0.5 / dx)
+    in_band = (frequencies >= n_low) & (frequencies <= n_high) & (frequencies > 0.0)
+    psd = np.zeros_like(frequencies)
+    psd[in_band] = ISO8608_GD_N0[road_class] * (frequencies[in_band] / n0) ** -waviness
+    amplitudes = np.sqrt(2.0 * psd * d_n)
+
+    rng = np.random.default_rng(seed)
+    left_spectrum = _random_phase_spectrum(rng, amplitudes)
+    independent_spectrum = _random_phase_spectrum(rng, amplitudes)
+    right_spectrum = coherence * left_spectrum + math.sqrt(1.0 - coherence**2) * (
+        independent_spectrum
+    )
+    # irfft with norm="forward" sums the harmonics: x(t) = sum_k c_k exp(2 pi i k t / N) + c.c.
+    left = np.fft.irfft(left_spectrum / 2.0, n=n_points, norm="forward")
+    right = np.fft.irfft(right_spectrum / 2.0, n=n_points, norm="forward")
+
+    x_rel = np.arange(n_points) * dx
+    window = _fade_window(x_rel, x_rel[-1], ROAD_FADE_LENGTH)
+    y0, dy, heights = _two_track_grid(left * window, right * window, track_width, lanes_y)
+    return Terrain(
+        grade_x=0.0,
+        grade_y=0.0,
+        x0=start_x,
+        y0=y0,
+        dx=dx,
+        dy=dy,
+        heights=heights,
+        friction_scale=friction_scale,
+        description=(
+            f"ISO 8608 class {road_class} road, {length_m:g} m, seed {seed}, "
+            f"coherence {coherence:g}"
+        ),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Measured profiles from CSV
+# ---------------------------------------------------------------------------------------------
+
+PROFILE_COLUMNS = ("distance", "left", "right")
+
+
+def _read_profile_rows(path: Path) -> np.ndarray:
+    """Rows of (distance, left, right) from a CSV file, validated; shape (n, 3), metres."""
+    try:
+        handle = path.open(newline="", encoding="utf-8-sig")
+    except OSError as error:
+        raise TerrainError(f"{path}: cannot open profile file ({error.strerror})") from error
+    with handle:
+        reader = csv.reader(handle)
+        header = next(reader, None)
+        if header is None:
+            raise TerrainError(f"{path}: empty file, expected header 'distance,left,right'")
+        names = [name.strip().lower() for name in header]
+        missing = [name for name in PROFILE_COLUMNS if name not in names]
+        if missing:
+            raise TerrainError(
+                f"{path}, line 1: missing column(s) {', '.join(missing)} "
+                f"(header has {', '.join(header) or 'nothing'})"
+            )
+        column_index = [names.index(name) for name in PROFILE_COLUMNS]
+        rows = []
+        for line_values in reader:
+            if not any(value.strip() for value in line_values):
+                continue
+            rows.append(_parse_profile_row(path, reader.line_num, line_values, column_index))
+    if len(rows) < 2:
+        raise TerrainError(f"{path}: fewer than 2 data rows ({len(rows)})")
+    data = np.array([values for _, values in rows])
+    not_increasing = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
+    if not_increasing.size:
+        line, _ = rows[not_increasing[0] + 1]
+        raise TerrainError(
+            f"{path}, line {line}: column 'distance' is not increasing "
+            f"({data[not_increasing[0] + 1, 0]:g} after "
+            f"{data[not_increasing[0], 0]:g})"
+        )
+    return data
+
+
+def _parse_profile_row(
+    path: Path, line: int, values: list[str], column_index: list[int]
+) -> tuple[int, tuple[float, float, float]]:
+    parsed = []
+    for name, index in zip(PROFILE_COLUMNS, column_index, strict=True):
+        text = values[index].strip() if index < len(values) else ""
+        try:
+            number = float(text)
+        except ValueError:
+            number = math.nan
+        if not math.isfinite(number):
+            raise TerrainError(
+                f"{path}, line {line}: column '{name}' has non-numeric value {text!r}"
+            )
+        parsed.append(number)
+    return line, (parsed[0], parsed[1], parsed[2])
+
+
+def _padded_profile(
+    distance: np.ndarray, elevation: np.ndarray, dx: float, ramp_length: float
+) -> tuple[float, np.ndarray]:
+    """Resample onto a regular dx grid and add smooth ramps from/to 0 outside the data.
+
+    Returns ``(x_first_node, values)``; the measured range is reproduced by linear
+    interpolation, the ramps lie entirely before the first and after the last measured point.
+    """
+    n_inside = int(math.floor((distance[-1] - distance[0]) / dx + 1e-9)) + 1
+    x_inside = distance[0] + dx * np.arange(n_inside)
+    n_ramp = max(int(math.ceil(ramp_length / dx)), 1)
+    ramp = 0.5 * (1.0 - np.cos(np.pi * np.arange(n_ramp) / n_ramp))  # 0 .. <1
+    values = np.concatenate(
+        [
+            ramp * elevation[0],
+            np.interp(x_inside, distance, elevation),
+            ramp[::-1] * np.interp(x_inside[-1], distance, elevation),
+        ]
+    )
+    return distance[0] - n_ramp * dx, values
+
+
+def profile_csv(
+    path: str | Path,
+    friction_scale: float = 1.0,
+    track_width: float = 1.9,
+    dx: float | None = None,
+    start_x: float | None = None,
+    ramp_length: float = 1.0,
+    lanes_y: tuple[float, float] = (-5.0, 5.0),
+) -> Terrain:
+    """A two-track elevation profile from a CSV file with header ``distance,left,right`` (m).
+
+    Distances must increase; extra columns are ignored; blank lines are skipped. The profile
+    is resampled linearly onto a regular grid of spacing ``dx`` (default: the file's median
+    spacing). x = distance, shifted so the first row is at ``start_x`` if given. Elevations
+    are used as given (relative to z = 0); a (1 - cos)/2 ramp of ``ramp_length`` before the
+    first and after the last row joins them to the flat ground. Left track at
+    y = +track_width/2, right at -track_width/2. Raises ``TerrainError`` naming the file and
+    line for malformed input.
+    """
+    path = Path(path)
+    data = _read_profile_rows(path)
+    distance = data[:, 0] - data[0, 0] + (data[0, 0] if start_x is None else start_x)
+    spacing = float(np.median(np.diff(distance))) if dx is None else float(dx)
+    if not spacing > 0.0:
+        raise TerrainError(f"{path}: dx must be positive, got {spacing}")
+    x_first, left = _padded_profile(distance, data[:, 1], spacing, ramp_length)
+    _, right = _padded_profile(distance, data[:, 2], spacing, ramp_length)
+    y0, dy, heights = _two_track_grid(left, right, track_width, lanes_y)
+    return Terrain(
+        grade_x=0.0,
+        grade_y=0.0,
+        x0=x_first,
+        y0=y0,
+        dx=spacing,
+        dy=dy,
+        heights=heights,
+        friction_scale=friction_scale,
+        description=f"profile {path.name}",
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Composition and sampling
+# ---------------------------------------------------------------------------------------------
+
+
+def _aligned_axis(
+    extents: list[tuple[float, float]], anchor: float, step: float
+) -> tuple[float, int]:
+    """Origin and node count of a regular axis with ``step`` through ``anchor`` covering all."""
+    low = min(e[0] for e in extents)
+    high = max(e[1] for e in extents)
+    origin = anchor - step * math.ceil((anchor - low) / step - 1e-9)
+    n_nodes = int(math.ceil((high - origin) / step - 1e-9)) + 1
+    return origin, max(n_nodes, 2)
+
+
+def combine(
+    *terrains: Terrain, friction_scale: float | None = None, max_nodes: int = 20_000_000
+) -> Terrain:
+    """Sum of terrains: grades add, grids add (e.g. a bump on a slope, a cleat on a road).
+
+    Grids that are all zero are ignored. The others are resampled onto one grid covering
+    their union with the smallest dx and dy, aligned with the nodes of the finest grid (whose
+    nodes, hence a cleat's sharp edges, are reproduced exactly; coarser grids are resampled
+    by bilinear interpolation). ``friction_scale`` defaults to the common value of the inputs
+    and must be given if they differ.
+    """
+    if not terrains:
+        raise TerrainError("combine needs at least one terrain")
+    if friction_scale is None:
+        scales = {t.friction_scale for t in terrains}
+        if len(scales) > 1:
+            raise TerrainError(
+                f"terrains have different friction_scale {sorted(scales)}; "
+                f"pass friction_scale= to combine"
+            )
+        friction_scale = scales.pop()
+    grade_x = sum(t.grade_x for t in terrains)
+    grade_y = sum(t.grade_y for t in terrains)
+    description = " + ".join(t.description for t in terrains)
+    gridded = [t for t in terrains if np.any(t.heights != 0.0)]
+    if not gridded:
+        return replace(flat(grade_x, grade_y, friction_scale), description=description)
+    finest_x = min(gridded, key=lambda t: t.dx)
+    finest_y = min(gridded, key=lambda t: t.dy)
+    x0, nx = _aligned_axis([t.x_extent for t in gridded], finest_x.x0, finest_x.dx)
+    y0, ny = _aligned_axis([t.y_extent for t in gridded], finest_y.y0, finest_y.dy)
+    if nx * ny > max_nodes:
+        raise TerrainError(f"combined grid would have {nx} x {ny} nodes (> {max_nodes})")
+    xs = x0 + finest_x.dx * np.arange(nx)
+    ys = y0 + finest_y.dy * np.arange(ny)
+    grid_x, grid_y = np.meshgrid(xs, ys, indexing="ij")
+    heights = sum(t.grid_height_gradient(grid_x, grid_y)[0] for t in gridded)
+    return Terrain(
+        grade_x, grade_y, x0, y0, finest_x.dx, finest_y.dy, heights, friction_scale, description
+    )
+
+
+def heightfield_grid(
+    terrain: Terrain,
+    x_range: tuple[float, float],
+    y_range: tuple[float, float],
+    resolution: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample heights for a renderer: ``(xs[nx], ys[ny], z[ny, nx])``, metres.
+
+    ``xs``, ``ys`` are evenly spaced, increasing, including both range ends, with spacing
+    <= ``resolution``. ``z[j, i]`` is the height at ``(xs[i], ys[j])``: row = y, column = x,
+    row 0 at y_range[0], as MuJoCo's hfield_data (nrow = ny, ncol = nx). The plane grade is
+    included; a renderer places and scales the hfield from ``z.min()``, ``z.max()``.
+    """
+    if not resolution > 0.0:
+        raise TerrainError(f"resolution must be positive, got {resolution}")
+    xs = _even_samples(x_range, resolution)
+    ys = _even_samples(y_range, resolution)
+    return xs, ys, terrain.height(xs[np.newaxis, :], ys[:, np.newaxis])
+
+
+def _even_samples(value_range: tuple[float, float], resolution: float) -> np.ndarray:
+    low, high = (float(v) for v in value_range)
+    if not high > low:
+        raise TerrainError(f"range must be (low, high) with high > low, got {value_range}")
+    n_samples = int(math.ceil((high - low) / resolution - 1e-9)) + 1
+    return np.linspace(low, high, n_samples)
