@@ -1,0 +1,371 @@
+"""``tractor-sim rig ...``: the virtual single wheel tester on the command line.
+
+Subcommands ``steer-ramp``, ``slip-sweep`` and ``csv``. Speeds are given in km/h and angles in
+degrees on the command line; everything inside is SI. Each run writes ``DIR/timeseries.csv``
+(columns of :data:`hohenheim.rig.COLUMNS`) and ``DIR/rig.png``, and prints a short summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hohenheim import ExponentialCurve, ParameterError, TyreParams, load_tyre, rig
+from hohenheim.kernel import SLIP_ANGLE_MAX
+from sims.errors import UserError
+
+DEFAULT_TYRE = "520-70R38"
+KMH = 1.0 / 3.6  # m/s per km/h
+#: Longest run (samples) a rig command accepts; about 20 us per sample.
+MAX_SAMPLES = 2_000_000
+
+
+# --- validation -------------------------------------------------------------------------------
+
+
+def check_range(
+    option: str,
+    value: float,
+    low: float,
+    high: float,
+    unit: str = "",
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """``value`` if it lies in the interval, else :class:`UserError` naming option and range."""
+    ok = math.isfinite(value)
+    ok = ok and (value > low if low_open else value >= low)
+    ok = ok and (value < high if high_open else value <= high)
+    if not ok:
+        interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        raise UserError(f"{option} = {value:g}: must lie in {interval}{' ' + unit if unit else ''}")
+    return value
+
+
+def load_tyre_option(name_or_path: str) -> TyreParams:
+    """The tyre named by ``--tyre`` (shipped name or TOML path)."""
+    try:
+        return load_tyre(name_or_path)
+    except ParameterError as err:
+        raise UserError(f"--tyre {name_or_path}: {err}") from None
+
+
+def _check_samples(duration: float, dt: float) -> None:
+    samples = duration / dt
+    if samples > MAX_SAMPLES:
+        raise UserError(
+            f"the run would take {samples:.3g} steps (duration {duration:g} s at --dt {dt:g} s); "
+            f"at most {MAX_SAMPLES:g} are allowed: raise --dt or shorten the run"
+        )
+
+
+def _common(args: argparse.Namespace) -> tuple[TyreParams, float, float]:
+    dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
+    load = check_range("--wheel-load-n", args.wheel_load_n, 0.0, 2e5, "N", low_open=True)
+    return load_tyre_option(args.tyre), load, dt
+
+
+def _speed(value_kmh: float) -> float:
+    return check_range("--speed-kmh", value_kmh, 0.0, 80.0, "km/h", low_open=True) * KMH
+
+
+# --- runs (also used by sims.demo) ------------------------------------------------------------
+
+
+def steady_lateral_force(tyre: TyreParams, slip_angle: float, wheel_load: float) -> float:
+    """Steady-state lateral force (N) of the characteristic curve at ``slip_angle`` (rad)."""
+    tg = tyre.tyre_ground
+    curve = tg.lateral_curve or ExponentialCurve(tg.lateral_peak, tg.lateral_shape, SLIP_ANGLE_MAX)
+    return float(wheel_load * np.asarray(curve.ratio(slip_angle)))
+
+
+@dataclass(frozen=True)
+class SteerSummary:
+    """Key numbers of a steering ramp: forces in N, times in s."""
+
+    peak_lateral: float
+    final_lateral: float
+    steady_lateral: float  # the characteristic curve at the final slip angle
+    rise_time_63: float  # time to 63 % of the final force (from t = 0)
+
+    def lines(self) -> list[str]:
+        """Human-readable summary lines."""
+        error = 100 * (self.final_lateral / self.steady_lateral - 1) if self.steady_lateral else 0
+        return [
+            f"peak F_y {self.peak_lateral:9.1f} N",
+            f"final F_y {self.final_lateral:8.1f} N "
+            f"(characteristic curve {self.steady_lateral:.1f} N, {error:+.2f} %)",
+            f"63 % of final F_y reached at t = {self.rise_time_63:.2f} s",
+        ]
+
+
+def summarise_steer(
+    result: rig.RigResult, tyre: TyreParams, final_angle: float, wheel_load: float
+) -> SteerSummary:
+    """Peak, final and steady lateral force of a steering ramp to ``final_angle`` (rad)."""
+    fy = result["F_y"]
+    final = float(fy[-1])
+    reached = np.nonzero(np.abs(fy) >= 0.632 * abs(final))[0]
+    rise = float(result["t"][reached[0]]) if len(reached) else float("nan")
+    return SteerSummary(
+        peak_lateral=float(fy[np.argmax(np.abs(fy))]),
+        final_lateral=final,
+        steady_lateral=steady_lateral_force(tyre, final_angle, wheel_load),
+        rise_time_63=rise,
+    )
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """Key numbers of a slip sweep: forces in N, slip dimensionless."""
+
+    peak_lateral: float
+    longitudinal_at_peak: float
+    slip_at_peak: float
+    min_longitudinal: float
+    max_longitudinal: float
+
+    def lines(self) -> list[str]:
+        """Human-readable summary lines."""
+        return [
+            f"max F_y {self.peak_lateral:.1f} N at F_x = {self.longitudinal_at_peak:.1f} N "
+            f"(slip {100 * self.slip_at_peak:+.1f} %)",
+            f"F_x from {self.min_longitudinal:.1f} N to {self.max_longitudinal:.1f} N",
+        ]
+
+
+def summarise_sweep(result: rig.RigResult) -> SweepSummary:
+    """Where the lateral force peaks in a slip sweep."""
+    fy = result["F_y"]
+    k = int(np.argmax(np.abs(fy)))
+    return SweepSummary(
+        peak_lateral=float(fy[k]),
+        longitudinal_at_peak=float(result["F_x"][k]),
+        slip_at_peak=float(result["slip"][k]),
+        min_longitudinal=float(result["F_x"].min()),
+        max_longitudinal=float(result["F_x"].max()),
+    )
+
+
+def write_outputs(
+    result: rig.RigResult, out: str | Path, title: str, sweep: bool = False
+) -> tuple[Path, Path]:
+    """Write ``timeseries.csv`` and ``rig.png`` into ``out`` (created); returns both paths."""
+    from sims.rig_plots import plot_rig  # matplotlib only when plotting
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "timeseries.csv"
+    result.write_csv(csv_path)
+    png_path = plot_rig(result, out / "rig.png", title, sweep=sweep)
+    return csv_path, png_path
+
+
+def _report(title: str, lines: list[str], paths: tuple[Path, Path]) -> None:
+    print(title)
+    for line in lines:
+        print(f"  {line}")
+    print(f"  wrote {paths[0]} and {paths[1]}")
+
+
+# --- commands ---------------------------------------------------------------------------------
+
+
+def cmd_steer_ramp(args: argparse.Namespace) -> int:
+    """``rig steer-ramp``: pulled wheel, slip angle ramped at a steering rate, then held."""
+    tyre, load, dt = _common(args)
+    speed = _speed(args.speed_kmh)
+    rate = check_range("--steer-rate-deg-s", args.steer_rate_deg_s, 0.0, 360.0, "deg/s", True)
+    angle = check_range("--final-angle-deg", args.final_angle_deg, -80.0, 80.0, "deg")
+    if angle == 0.0:
+        raise UserError("--final-angle-deg = 0: must be non-zero, in [-80, 80] deg")
+    if args.hold_s is not None:
+        check_range("--hold-s", args.hold_s, 0.0, 3600.0, "s")
+    final = math.radians(angle)
+    inputs = rig.steer_ramp(tyre, speed, math.radians(rate), final, load, dt, hold=args.hold_s)
+    _check_samples(float(inputs.t[-1]), dt)
+    result = rig.run(tyre, inputs)
+    title = (
+        f"steer-ramp {tyre.name}: {args.speed_kmh:g} km/h, {rate:g} deg/s to {angle:g} deg, "
+        f"F_z {load:g} N"
+    )
+    paths = write_outputs(result, args.out, title)
+    _report(title, summarise_steer(result, tyre, final, load).lines(), paths)
+    return 0
+
+
+def cmd_slip_sweep(args: argparse.Namespace) -> int:
+    """``rig slip-sweep``: constant slip angle, slip swept linearly in time."""
+    tyre, load, dt = _common(args)
+    speed = _speed(args.speed_kmh)
+    angle = check_range("--slip-angle-deg", args.slip_angle_deg, -80.0, 80.0, "deg")
+    s_from = check_range("--slip-from", args.slip_from, -1.0, 1.0, high_open=True)
+    s_to = check_range("--slip-to", args.slip_to, -1.0, 1.0, high_open=True)
+    duration = check_range("--duration-s", args.duration_s, 0.0, 3600.0, "s", low_open=True)
+    lead_in = check_range("--lead-in-s", args.lead_in_s, 0.0, 3600.0, "s")
+    _check_samples(duration + lead_in, dt)
+    inputs = rig.slip_sweep(
+        tyre, speed, math.radians(angle), s_from, s_to, duration, load, dt, lead_in=lead_in
+    )
+    result = rig.run(tyre, inputs)
+    title = (
+        f"slip-sweep {tyre.name}: {args.speed_kmh:g} km/h, slip angle {angle:g} deg, "
+        f"slip {100 * s_from:+g} % to {100 * s_to:+g} % in {duration:g} s"
+    )
+    paths = write_outputs(result, args.out, title, sweep=True)
+    _report(title, summarise_sweep(result).lines(), paths)
+    return 0
+
+
+def resample(inputs: rig.RigInputs, dt: float) -> rig.RigInputs:
+    """Inputs linearly interpolated onto a uniform time step ``dt`` (s)."""
+    t = np.arange(inputs.t[0], inputs.t[-1] + 0.5 * dt, dt)
+    t = t[t <= inputs.t[-1] + 1e-12]
+    if len(t) < 2:
+        raise UserError(f"--dt {dt:g} s: longer than the file's duration")
+
+    def at(x: np.ndarray) -> np.ndarray:
+        return np.interp(t, inputs.t, x)
+
+    return rig.RigInputs(t, at(inputs.v_x), at(inputs.v_y), at(inputs.omega), at(inputs.wheel_load))
+
+
+def cmd_csv(args: argparse.Namespace) -> int:
+    """``rig csv``: replay a measurement file (t, v_x, v_y, omega, F_z in SI units)."""
+    tyre = load_tyre_option(args.tyre)
+    inputs = rig.read_measurement(args.file)
+    if args.dt is not None:
+        dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
+        _check_samples(float(inputs.t[-1] - inputs.t[0]), dt)
+        inputs = resample(inputs, dt)
+    else:
+        largest = float(np.max(np.diff(inputs.t)))
+        if largest > 0.05:
+            raise UserError(
+                f"{args.file}: time step up to {largest:g} s; the rig needs steps in (0, 0.05] s: "
+                "resample with --dt"
+            )
+    if len(inputs.t) > MAX_SAMPLES:
+        raise UserError(f"{args.file}: {len(inputs.t)} samples; at most {MAX_SAMPLES:g} allowed")
+    result = rig.run(tyre, inputs)
+    title = f"csv {tyre.name}: {Path(args.file).name}, {len(inputs.t)} samples"
+    paths = write_outputs(result, args.out, title, sweep=True)
+    fx, fy = result["F_x"], result["F_y"]
+    lines = [
+        f"peak |F_x| {np.max(np.abs(fx)):.1f} N, peak |F_y| {np.max(np.abs(fy)):.1f} N",
+        f"final F_x {fx[-1]:.1f} N, final F_y {fy[-1]:.1f} N",
+    ]
+    _report(title, lines, paths)
+    return 0
+
+
+# --- registration -----------------------------------------------------------------------------
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--tyre",
+        default=DEFAULT_TYRE,
+        metavar="NAME_OR_PATH",
+        help="shipped tyre name or path to a tyre TOML file",
+    )
+    if with_load_and_dt:
+        common.add_argument(
+            "--wheel-load-n", type=float, default=20e3, metavar="N", help="wheel load, (0, 2e5] N"
+        )
+        common.add_argument(
+            "--dt", type=float, default=0.002, metavar="S", help="time step, (0, 0.05] s"
+        )
+    return common
+
+
+def _add(
+    subparsers: Any, name: str, help_: str, parents: list[argparse.ArgumentParser]
+) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        name, help=help_, description=help_, parents=parents, formatter_class=_Formatter
+    )
+    parser.add_argument(
+        "--out",
+        default=f"out/rig/{name}",
+        metavar="DIR",
+        help="output directory for timeseries.csv and rig.png (created)",
+    )
+    return parser
+
+
+def register(subparsers: Any) -> None:
+    """Add ``rig`` and its subcommands to the top-level ``subparsers``."""
+    rig_parser = subparsers.add_parser(
+        "rig",
+        help="virtual single wheel tester (one tyre, kinematic inputs)",
+        description="Virtual single wheel tester: one tyre driven by prescribed hub velocities, "
+        "spin rate and wheel load. Speeds in km/h, angles in deg; outputs in SI units.",
+    )
+    rig_sub = rig_parser.add_subparsers(dest="rig_command", metavar="RIG_COMMAND", required=True)
+    common = _common_parser()
+
+    p = _add(
+        rig_sub,
+        "steer-ramp",
+        "pulled (free-rolling) wheel; slip angle ramped at the steering rate, then held",
+        [common],
+    )
+    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.add_argument(
+        "--steer-rate-deg-s", type=float, default=5.0, help="steering rate, (0, 360] deg/s"
+    )
+    p.add_argument(
+        "--final-angle-deg", type=float, default=8.0, help="held slip angle, [-80, 80] deg, not 0"
+    )
+    p.add_argument(
+        "--hold-s",
+        type=float,
+        default=None,
+        help="hold time after the ramp, [0, 3600] s (default: 4 relaxation lengths of travel, "
+        "at least 2 s)",
+    )
+    p.set_defaults(func=cmd_steer_ramp)
+
+    p = _add(
+        rig_sub,
+        "slip-sweep",
+        "constant slip angle; longitudinal slip swept linearly in time (driven > 0, braked < 0)",
+        [common],
+    )
+    p.add_argument("--slip-angle-deg", type=float, default=4.0, help="slip angle, [-80, 80] deg")
+    p.add_argument("--slip-from", type=float, default=-0.6, help="initial slip, [-1, 1)")
+    p.add_argument("--slip-to", type=float, default=0.6, help="final slip, [-1, 1)")
+    p.add_argument("--duration-s", type=float, default=5.0, help="sweep duration, (0, 3600] s")
+    p.add_argument(
+        "--lead-in-s", type=float, default=0.0, help="time held at --slip-from first, [0, 3600] s"
+    )
+    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.set_defaults(func=cmd_slip_sweep)
+
+    p = _add(
+        rig_sub,
+        "csv",
+        "replay a measurement file with header t,v_x,v_y,omega,F_z (SI: s, m/s, m/s, rad/s, N); "
+        "the wheel load comes from its F_z column",
+        [_common_parser(with_load_and_dt=False)],
+    )
+    p.add_argument("file", metavar="FILE", help="measurement CSV")
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help="resample the file to this step, (0, 0.05] s (default: the file's own steps)",
+    )
+    p.set_defaults(func=cmd_csv)
