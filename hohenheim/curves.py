@@ -25,26 +25,37 @@ from numba import njit
 DENSE_POINTS = 129
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def exponential_ratio(x: float, peak: float, shape: float) -> float:
     """Force ratio F/F_z of the exponential curve at slip (or slip angle, rad) ``x``."""
     return math.copysign(peak * (1.0 - math.exp(-shape * abs(x))), x)
 
 
-@njit(cache=True)
-def exponential_inverse(ratio: float, peak: float, shape: float, x_max: float) -> float:
-    """Slip magnitude (>= 0) at which the exponential curve reaches ``|ratio|``.
+@njit(cache=True, inline="always")
+def exponential_inverse_slope(
+    ratio: float, peak: float, shape: float, x_max: float
+) -> tuple[float, float]:
+    """Slip magnitude (>= 0) at which the exponential curve reaches ``|ratio|``, and the
+    derivative of that slip with respect to ``|ratio|`` (0 where clamped).
 
     The logarithm's argument is kept below 1 and the result clamped to ``x_max``.
     """
     q = abs(ratio) / peak
     if q >= 1.0:
-        return x_max
+        return x_max, 0.0
     x = -math.log1p(-q) / shape
-    return x if x < x_max else x_max
+    if x >= x_max:
+        return x_max, 0.0
+    return x, 1.0 / (shape * peak * (1.0 - q))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def exponential_inverse(ratio: float, peak: float, shape: float, x_max: float) -> float:
+    """Slip magnitude (>= 0) at which the exponential curve reaches ``|ratio|``."""
+    return exponential_inverse_slope(ratio, peak, shape, x_max)[0]
+
+
+@njit(cache=True, inline="always")
 def table_ratio(x: float, xs: np.ndarray, ratios: np.ndarray) -> float:
     """Force ratio of a dense table at ``x`` (odd extension, held beyond the last point)."""
     ax = abs(x)
@@ -63,14 +74,17 @@ def table_ratio(x: float, xs: np.ndarray, ratios: np.ndarray) -> float:
     return math.copysign(ratios[lo] + w * (ratios[hi] - ratios[lo]), x)
 
 
-@njit(cache=True)
-def table_inverse(ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float) -> float:
-    """Slip magnitude (>= 0) at which a dense, strictly increasing table reaches ``|ratio|``."""
+@njit(cache=True, inline="always")
+def table_inverse_slope(
+    ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float
+) -> tuple[float, float]:
+    """Slip magnitude (>= 0) at which a dense, strictly increasing table reaches ``|ratio|``,
+    and its derivative with respect to ``|ratio|`` (0 where clamped)."""
     q = abs(ratio)
     n = ratios.shape[0]
     if q >= ratios[n - 1]:
         x = xs[n - 1]
-        return x if x < x_max else x_max
+        return (x if x < x_max else x_max), 0.0
     lo = 0
     hi = n - 1
     while hi - lo > 1:
@@ -79,9 +93,17 @@ def table_inverse(ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float
             lo = mid
         else:
             hi = mid
-    w = (q - ratios[lo]) / (ratios[hi] - ratios[lo])
-    x = xs[lo] + w * (xs[hi] - xs[lo])
-    return x if x < x_max else x_max
+    slope = (xs[hi] - xs[lo]) / (ratios[hi] - ratios[lo])
+    x = xs[lo] + (q - ratios[lo]) * slope
+    if x >= x_max:
+        return x_max, 0.0
+    return x, slope
+
+
+@njit(cache=True, inline="always")
+def table_inverse(ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float) -> float:
+    """Slip magnitude (>= 0) at which a dense, strictly increasing table reaches ``|ratio|``."""
+    return table_inverse_slope(ratio, xs, ratios, x_max)[0]
 
 
 def pchip_slopes(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:

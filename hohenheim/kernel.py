@@ -15,8 +15,8 @@ Per wheel and step (design brief, section 3; ISO 8855 axes in the ground plane):
   ``V*sqrt(s_st^2 + tan(a_st)^2)``: it reduces exactly to eqs. 1 and 3 for pure slip;
 - deflection rate ``df/dt = u - v_sl(f)`` (eqs. 1, 3 and the combined form).
 
-Integration is linearly implicit (a Rosenbrock-Euler step): the Jacobian of ``v_sl`` with
-respect to ``f`` by finite differences, then ``(I + dt*J) df = dt*(u - v_sl(f))``. It is stable
+Integration is linearly implicit (a Rosenbrock-Euler step): the analytic Jacobian of ``v_sl``
+with respect to ``f``, then ``(I + dt*J) df = dt*(u - v_sl(f))``. It is stable
 for the stiff cases (light load, high speed, the infinite slope of ``|f|^c2`` at zero for
 ``c2 < 1``) and keeps the steady state exact. The ground cannot transmit more than friction:
 the deflection is limited so that ``|F_s| <= peak*F_z``, and the total force (spring plus
@@ -93,43 +93,121 @@ SLIP_ANGLE_MAX = math.radians(80.0)
 ROLLING_RESISTANCE_FADE_SPEED = 0.05
 #: Loads below this (N) count as lift-off.
 LOAD_EPS = 1e-6
+#: Deflection (m) below which the spring rate of ``|f|^c2`` (infinite at 0 for c2 < 1) is held.
+SPRING_RATE_MIN_DEFLECTION = 1e-6
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def spring_force(deflection: float, c1: float, c2: float) -> float:
     """Nonlinear spring of eq. 8: ``c1*sgn(f)*|f|^c2`` (N for f in m)."""
     return math.copysign(c1 * abs(deflection) ** c2, deflection)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def spring_deflection(force: float, c1: float, c2: float) -> float:
     """Inverse of :func:`spring_force`: deflection (m) that carries ``force`` (N)."""
     return math.copysign((abs(force) / c1) ** (1.0 / c2), force)
 
 
-@njit(cache=True)
-def steady_slip(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
-    """Magnitude of the steady-state slip belonging to a longitudinal force (N) at ``load``."""
+@njit(cache=True, inline="always")
+def steady_slip_slope(
+    force: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float]:
+    """Magnitude of the steady-state slip belonging to a longitudinal force (N) at ``load`` (N),
+    and its derivative with respect to ``|force|`` (1/N)."""
     if load <= LOAD_EPS:
-        return SLIP_MAX
+        return SLIP_MAX, 0.0
     ratio = abs(force) / load
     if p[P_CURVE_X_TABULATED] > 0.5:
-        return curves.table_inverse(ratio, table[T_SLIP], table[T_RATIO_X], SLIP_MAX)
-    return curves.exponential_inverse(ratio, p[P_MU_X], p[P_K_X], SLIP_MAX)
+        x, slope = curves.table_inverse_slope(ratio, table[T_SLIP], table[T_RATIO_X], SLIP_MAX)
+    else:
+        x, slope = curves.exponential_inverse_slope(ratio, p[P_MU_X], p[P_K_X], SLIP_MAX)
+    return x, slope / load
 
 
-@njit(cache=True)
-def steady_slip_angle(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
-    """Magnitude (rad) of the steady-state slip angle belonging to a lateral force (N)."""
+@njit(cache=True, inline="always")
+def steady_slip_angle_slope(
+    force: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float]:
+    """Magnitude (rad) of the steady-state slip angle belonging to a lateral force (N), and its
+    derivative with respect to ``|force|`` (rad/N)."""
     if load <= LOAD_EPS:
-        return SLIP_ANGLE_MAX
+        return SLIP_ANGLE_MAX, 0.0
     ratio = abs(force) / load
     if p[P_CURVE_Y_TABULATED] > 0.5:
-        return curves.table_inverse(ratio, table[T_SLIP_ANGLE], table[T_RATIO_Y], SLIP_ANGLE_MAX)
-    return curves.exponential_inverse(ratio, p[P_MU_Y], p[P_K_Y], SLIP_ANGLE_MAX)
+        x, slope = curves.table_inverse_slope(
+            ratio, table[T_SLIP_ANGLE], table[T_RATIO_Y], SLIP_ANGLE_MAX
+        )
+    else:
+        x, slope = curves.exponential_inverse_slope(ratio, p[P_MU_Y], p[P_K_Y], SLIP_ANGLE_MAX)
+    return x, slope / load
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def steady_slip(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
+    """Magnitude of the steady-state slip belonging to a longitudinal force (N) at ``load``."""
+    return steady_slip_slope(force, load, p, table)[0]
+
+
+@njit(cache=True, inline="always")
+def steady_slip_angle(force: float, load: float, p: np.ndarray, table: np.ndarray) -> float:
+    """Magnitude (rad) of the steady-state slip angle belonging to a lateral force (N)."""
+    return steady_slip_angle_slope(force, load, p, table)[0]
+
+
+@njit(cache=True, inline="always")
+def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float:
+    """dF/df of :func:`spring_force` (N/m) at ``deflection`` carrying ``force``; held at its
+    value for 1 um below that, where ``|f|^c2`` (c2 < 1) has an infinite slope."""
+    if abs(deflection) >= SPRING_RATE_MIN_DEFLECTION:
+        return c2 * force / deflection
+    return c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
+
+
+@njit(cache=True, inline="always")
+def sliding_velocity_jacobian(
+    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """Sliding velocity ``v_sl`` (m/s) of the tread for deflections ``f`` (m) at reference speed
+    ``speed`` and its Jacobian ``d v_sl / d f`` (1/s): ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)``.
+
+    ``v_sl`` is parallel to the spring force ``F_s`` with magnitude ``V*S``,
+    ``S = sqrt(s_st^2 + tan(a_st)^2)``; so ``v_sl = V*(S/|F_s|)*F_s``.
+    """
+    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
+    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
+    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
+    slip, slip_slope = steady_slip_slope(force_x, load, p, table)
+    angle, angle_slope = steady_slip_angle_slope(force_y, load, p, table)
+    tan_angle = math.tan(angle)
+    tan_slope = (1.0 + tan_angle * tan_angle) * angle_slope
+    force = math.hypot(force_x, force_y)
+    if speed <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if force <= 1e-9:
+        # Limit of F_s -> 0: v_sl = V*(s'(0)*F_sx, t'(0)*F_sy).
+        return 0.0, 0.0, speed * slip_slope * rate_x, 0.0, 0.0, speed * tan_slope * rate_y
+    magnitude = math.sqrt(slip * slip + tan_angle * tan_angle)
+    gain = magnitude / force
+    # dS/dF_s (signed), then dG/dF_s with G = S/|F_s|.
+    if magnitude > 0.0:
+        ds_x = slip * slip_slope * math.copysign(1.0, force_x) / magnitude
+        ds_y = tan_angle * tan_slope * math.copysign(1.0, force_y) / magnitude
+    else:
+        ds_x = 0.0
+        ds_y = 0.0
+    inv_force = 1.0 / force
+    dg_x = (ds_x - gain * force_x * inv_force) * inv_force
+    dg_y = (ds_y - gain * force_y * inv_force) * inv_force
+    j_xx = speed * rate_x * (dg_x * force_x + gain)
+    j_xy = speed * rate_y * dg_y * force_x
+    j_yx = speed * rate_x * dg_x * force_y
+    j_yy = speed * rate_y * (dg_y * force_y + gain)
+    return speed * gain * force_x, speed * gain * force_y, j_xx, j_xy, j_yx, j_yy
+
+
+@njit(cache=True, inline="always")
 def sliding_velocity(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float]:
@@ -137,31 +215,28 @@ def sliding_velocity(
 
     Parallel to the spring force, magnitude ``V*sqrt(s_st^2 + tan(a_st)^2)``.
     """
-    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
-    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
-    force = math.hypot(force_x, force_y)
-    if force <= 0.0 or speed <= 0.0:
-        return 0.0, 0.0
-    slip = steady_slip(force_x, load, p, table)
-    tan_angle = math.tan(steady_slip_angle(force_y, load, p, table))
-    gain = speed * math.sqrt(slip * slip + tan_angle * tan_angle) / force
-    return gain * force_x, gain * force_y
+    result = sliding_velocity_jacobian(f_x, f_y, speed, load, p, table)
+    return result[0], result[1]
 
 
-@njit(cache=True)
-def _limit_deflection(deflection: float, limit: float, c1: float, c2: float) -> float:
-    """Deflection limited so its spring force does not exceed ``limit`` (N)."""
-    if abs(spring_force(deflection, c1, c2)) <= limit:
-        return deflection
-    return math.copysign(spring_deflection(limit, c1, c2), deflection)
+@njit(cache=True, inline="always")
+def _limited_deflection(
+    deflection: float, limit: float, c1: float, c2: float
+) -> tuple[float, float]:
+    """Deflection (m) limited so its spring force does not exceed ``limit`` (N), and that
+    spring force (N)."""
+    force = spring_force(deflection, c1, c2)
+    if abs(force) <= limit:
+        return deflection, force
+    return math.copysign(spring_deflection(limit, c1, c2), deflection), math.copysign(limit, force)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _clamp(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wheel_step(
     p: np.ndarray,
     table: np.ndarray,
@@ -186,45 +261,35 @@ def wheel_step(
 
     f_x = state[S_FX]
     f_y = state[S_FY]
-    vsl_x, vsl_y = sliding_velocity(f_x, f_y, speed, grip_load, p, table)
+    vsl_x, vsl_y, j_xx, j_xy, j_yx, j_yy = sliding_velocity_jacobian(
+        f_x, f_y, speed, grip_load, p, table
+    )
     rate_x = drive_x - vsl_x
     rate_y = drive_y - vsl_y
-    if speed > 0.0:
-        # Linearly implicit Euler: (I + dt*J) delta = dt*rate, J = d v_sl / d f.
-        h_x = max(1e-7, 1e-4 * abs(f_x))
-        h_y = max(1e-7, 1e-4 * abs(f_y))
-        ax, ay = sliding_velocity(f_x + h_x, f_y, speed, grip_load, p, table)
-        bx, by = sliding_velocity(f_x, f_y + h_y, speed, grip_load, p, table)
-        j_xx = (ax - vsl_x) / h_x
-        j_yx = (ay - vsl_y) / h_x
-        j_xy = (bx - vsl_x) / h_y
-        j_yy = (by - vsl_y) / h_y
-        m_xx = 1.0 + dt * j_xx
-        m_xy = dt * j_xy
-        m_yx = dt * j_yx
-        m_yy = 1.0 + dt * j_yy
-        det = m_xx * m_yy - m_xy * m_yx
-        if det > 0.25 * m_xx * m_yy and m_xx > 0.0 and m_yy > 0.0:
-            delta_x = dt * (m_yy * rate_x - m_xy * rate_y) / det
-            delta_y = dt * (m_xx * rate_y - m_yx * rate_x) / det
-        else:  # weakly conditioned coupling: fall back to the diagonal implicit step
-            delta_x = dt * rate_x / max(m_xx, 1.0)
-            delta_y = dt * rate_y / max(m_yy, 1.0)
-        vsl_x += j_xx * delta_x + j_xy * delta_y
-        vsl_y += j_yx * delta_x + j_yy * delta_y
-    else:
-        delta_x = dt * rate_x
-        delta_y = dt * rate_y
+    # Linearly implicit Euler: (I + dt*J) delta = dt*rate, J = d v_sl / d f.
+    m_xx = 1.0 + dt * j_xx
+    m_xy = dt * j_xy
+    m_yx = dt * j_yx
+    m_yy = 1.0 + dt * j_yy
+    det = m_xx * m_yy - m_xy * m_yx
+    if det > 0.25 * m_xx * m_yy and m_xx > 0.0 and m_yy > 0.0:
+        delta_x = dt * (m_yy * rate_x - m_xy * rate_y) / det
+        delta_y = dt * (m_xx * rate_y - m_yx * rate_x) / det
+    else:  # weakly conditioned coupling: fall back to the diagonal implicit step
+        delta_x = dt * rate_x / max(m_xx, 1.0)
+        delta_y = dt * rate_y / max(m_yy, 1.0)
+    vsl_x += j_xx * delta_x + j_xy * delta_y
+    vsl_y += j_yx * delta_x + j_yy * delta_y
 
-    new_x = _limit_deflection(f_x + delta_x, limit_x, p[P_C1X], p[P_C2X])
-    new_y = _limit_deflection(f_y + delta_y, limit_y, p[P_C1Y], p[P_C2Y])
+    new_x, spring_x = _limited_deflection(f_x + delta_x, limit_x, p[P_C1X], p[P_C2X])
+    new_y, spring_y = _limited_deflection(f_y + delta_y, limit_y, p[P_C1Y], p[P_C2Y])
     rate_x = (new_x - f_x) / dt
     rate_y = (new_y - f_y) / dt
     state[S_FX] = new_x
     state[S_FY] = new_y
 
-    force_x = spring_force(new_x, p[P_C1X], p[P_C2X]) + p[P_DX] * rate_x
-    force_y = spring_force(new_y, p[P_C1Y], p[P_C2Y]) + p[P_DY] * rate_y
+    force_x = spring_x + p[P_DX] * rate_x
+    force_y = spring_y + p[P_DY] * rate_y
     out[OUT_FX] = _clamp(force_x, limit_x)
     out[OUT_FY] = _clamp(force_y, limit_y)
     fade_omega = ROLLING_RESISTANCE_FADE_SPEED / p[P_ROLLING_RADIUS]
@@ -239,7 +304,7 @@ def wheel_step(
     out[OUT_VSLY] = vsl_y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_wheels(
     params: np.ndarray,
     tables: np.ndarray,
@@ -266,7 +331,7 @@ def step_wheels(
         )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vertical_force(
     p: np.ndarray,
     hub_height: float,
@@ -294,8 +359,12 @@ _COMPILED = (
     "spring_deflection",
     "steady_slip",
     "steady_slip_angle",
+    "steady_slip_slope",
+    "steady_slip_angle_slope",
+    "_spring_rate",
+    "sliding_velocity_jacobian",
     "sliding_velocity",
-    "_limit_deflection",
+    "_limited_deflection",
     "_clamp",
     "wheel_step",
     "step_wheels",
@@ -313,7 +382,14 @@ def plain_python() -> Iterator[None]:
     """
     here = globals()
     saved_kernel = {name: here[name] for name in _COMPILED}
-    curve_names = ("exponential_inverse", "table_inverse", "exponential_ratio", "table_ratio")
+    curve_names = (
+        "exponential_inverse",
+        "exponential_inverse_slope",
+        "table_inverse",
+        "table_inverse_slope",
+        "exponential_ratio",
+        "table_ratio",
+    )
     saved_curves = {name: getattr(curves, name) for name in curve_names}
     try:
         for name, fn in saved_kernel.items():
