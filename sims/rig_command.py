@@ -21,7 +21,7 @@ from sims.errors import UserError
 
 DEFAULT_TYRE = "520-70R38"
 KMH = 1.0 / 3.6  # m/s per km/h
-#: Longest run (samples) a rig command accepts; about 20 us per sample.
+#: Longest run (samples) a rig command accepts; the rig costs about 40 us per sample.
 MAX_SAMPLES = 2_000_000
 
 

@@ -1,0 +1,198 @@
+"""``python -m sims.demo --out out``: the project's demonstration (``make demo``).
+
+The demo is a list of steps (:data:`STEPS`); each is a function ``(out_root: Path) -> None``
+that writes under ``out_root/<its name>/`` and prints where its files went and the key
+numbers. To add a step (a tractor run, a sweep, a video), write the function and append a
+:class:`Step` to :data:`STEPS`.
+
+The first step reproduces the single wheel tester manoeuvres of the paper (Ferhadbegovic et
+al. 2006): Figure 5 (steering ramps of a pulled wheel) and Figure 6 (slip sweeps at a constant
+slip angle), for the 520/70 R38 tyre at 20 kN. The paper does not state the final steering
+angle of Figure 5 or the travel speed of Figure 6; 8 deg and 2 km/h are used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from hohenheim import ParameterError, TyreParams, load_tyre, rig
+from sims.errors import UserError
+from sims.rig_command import KMH, summarise_steer, summarise_sweep
+
+
+@dataclass(frozen=True)
+class Step:
+    """One demo step: ``run(out_root)`` writes under ``out_root/name``."""
+
+    name: str
+    description: str
+    run: Callable[[Path], None]
+
+
+# --- the single wheel tester: the paper's Figures 5 and 6 -------------------------------------
+
+TYRE = "520-70R38"
+WHEEL_LOAD = 20e3  # N, the paper's static wheel load
+DT = 0.002  # s, the paper's recommended step
+FINAL_ANGLE_DEG = 8.0  # Figure 5: not stated in the paper
+STEER_DURATION = 10.0  # s, ramp plus hold, the same for every Figure 5 case
+SWEEP_SPEED_KMH = 2.0  # Figure 6: not stated in the paper; the rig speed of Figure 5
+SWEEP_LEAD_IN = 3.0  # s held at -60 % slip before the sweep, so the deflections settle
+#: Quasi-static reference sweep: the same slip range over ~83 m of travel instead of ~3 m.
+#: (At 10 km/h and more, near +-60 % slip, the kernel's forces alternate step to step.)
+STEADY_SPEED_KMH, STEADY_DURATION, STEADY_DT = 5.0, 60.0, 0.002
+
+
+def _steer_case(tyre: TyreParams, speed_kmh: float, rate_deg_s: float) -> rig.RigResult:
+    ramp = FINAL_ANGLE_DEG / rate_deg_s
+    inputs = rig.steer_ramp(
+        tyre,
+        speed_kmh * KMH,
+        math.radians(rate_deg_s),
+        math.radians(FINAL_ANGLE_DEG),
+        WHEEL_LOAD,
+        DT,
+        hold=STEER_DURATION - ramp,
+    )
+    return rig.run(tyre, inputs)
+
+
+def _sweep_case(
+    tyre: TyreParams, angle_deg: float, speed_kmh: float, duration: float, dt: float
+) -> rig.RigResult:
+    inputs = rig.slip_sweep(
+        tyre,
+        speed_kmh * KMH,
+        math.radians(angle_deg),
+        -0.6,
+        0.6,
+        duration,
+        WHEEL_LOAD,
+        dt,
+        lead_in=SWEEP_LEAD_IN,
+    )
+    return rig.run(tyre, inputs)
+
+
+def sweep_part(result: rig.RigResult, lead_in: float = SWEEP_LEAD_IN) -> rig.RigResult:
+    """The sweep without its lead-in, time shifted to start at 0 s."""
+    keep = result["t"] >= lead_in - 1e-9
+    columns = {name: values[keep] for name, values in result.columns.items()}
+    columns["t"] = columns["t"] - lead_in
+    return rig.RigResult(columns)
+
+
+def _write(result: rig.RigResult, folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "timeseries.csv"
+    result.write_csv(path)
+    return path
+
+
+def rig_paper_manoeuvres(out_root: Path) -> None:
+    """Figures 5 and 6 of the paper on the virtual single wheel tester."""
+    from sims.rig_plots import plot_figure5, plot_figure6
+
+    out = out_root / "rig"
+    tyre = load_tyre(TYRE)
+    final = math.radians(FINAL_ANGLE_DEG)
+
+    print(f"Figure 5: pulled wheel {TYRE}, F_z {WHEEL_LOAD:g} N, ramp to {FINAL_ANGLE_DEG:g} deg")
+    steer: dict[tuple[float, float], tuple[str, rig.RigResult]] = {}
+    for speed, rate in ((2.0, 5.0), (2.0, 10.0), (5.0, 5.0)):
+        name = f"steer_{speed:g}kmh_{rate:g}degs"
+        result = _steer_case(tyre, speed, rate)
+        csv_path = _write(result, out / name)
+        summary = summarise_steer(result, tyre, final, WHEEL_LOAD)
+        steer[(speed, rate)] = (f"{speed:g} km/h, {rate:g} deg/s", result)
+        print(
+            f"  {name}: final F_y {summary.final_lateral:.0f} N (curve "
+            f"{summary.steady_lateral:.0f} N), 63 % at t = {summary.rise_time_63:.2f} s "
+            f"-> {csv_path}"
+        )
+    figure5 = plot_figure5(
+        [steer[(2.0, 5.0)], steer[(2.0, 10.0)]],
+        [steer[(2.0, 5.0)], steer[(5.0, 5.0)]],
+        out / "figure5.png",
+    )
+    print(f"  -> {figure5}")
+
+    print(
+        f"Figure 6: slip -60 % to +60 % in 5 s at {SWEEP_SPEED_KMH:g} km/h "
+        f"(after {SWEEP_LEAD_IN:g} s held at -60 %; CSVs include the lead-in)"
+    )
+    sweeps: dict[float, tuple[str, rig.RigResult]] = {}
+    for angle in (2.0, 4.0, 6.0, 8.0):
+        name = f"sweep_{angle:g}deg"
+        result = _sweep_case(tyre, angle, SWEEP_SPEED_KMH, 5.0, DT)
+        csv_path = _write(result, out / name)
+        part = sweep_part(result)
+        summary = summarise_sweep(part)
+        sweeps[angle] = (f"{angle:g} deg", part)
+        side = "positive" if summary.longitudinal_at_peak > 0 else "negative"
+        print(
+            f"  {name}: max F_y {summary.peak_lateral:.0f} N at F_x = "
+            f"{summary.longitudinal_at_peak:.0f} N ({side}; slip "
+            f"{100 * summary.slip_at_peak:+.1f} %) -> {csv_path}"
+        )
+    steady = sweep_part(_sweep_case(tyre, 4.0, STEADY_SPEED_KMH, STEADY_DURATION, STEADY_DT))
+    _write(steady, out / "sweep_4deg_quasi_static")
+    s = summarise_sweep(steady)
+    print(
+        f"  quasi-static 4 deg ({STEADY_SPEED_KMH:g} km/h, {STEADY_DURATION:g} s): max F_y "
+        f"{s.peak_lateral:.0f} N at F_x = {s.longitudinal_at_peak:.0f} N "
+        f"-> {out / 'sweep_4deg_quasi_static' / 'timeseries.csv'}"
+    )
+    left = [("dynamic, 4 deg", sweeps[4.0][1])]
+    figure6 = plot_figure6(
+        left, list(sweeps.values()), out / "figure6.png", steady=[("quasi-static, 4 deg", steady)]
+    )
+    print(f"  -> {figure6}")
+
+
+#: The demo's steps, run in order.
+STEPS: list[Step] = [
+    Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
+]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the demo steps; returns the exit code."""
+    parser = argparse.ArgumentParser(prog="python -m sims.demo", description=__doc__.split("\n")[0])
+    parser.add_argument("--out", default="out", metavar="DIR", help="output root (created)")
+    parser.add_argument(
+        "--only",
+        action="append",
+        choices=[s.name for s in STEPS],
+        help="run only this step (repeatable)",
+    )
+    args = parser.parse_args(argv)
+    out_root = Path(args.out)
+    try:
+        out_root.mkdir(parents=True, exist_ok=True)
+        for step in STEPS:
+            if args.only and step.name not in args.only:
+                continue
+            print(f"== {step.name}: {step.description}")
+            start = time.perf_counter()
+            step.run(out_root)
+            print(f"== {step.name} done in {time.perf_counter() - start:.1f} s")
+    except (ParameterError, UserError) as err:
+        print(f"demo: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"demo: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
