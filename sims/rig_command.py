@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from hohenheim import ExponentialCurve, ParameterError, TyreParams, load_tyre, rig
+from hohenheim import ExponentialCurve, ParameterError, TyreParams, load_tyre, rig, shipped_tyres
 from hohenheim.kernel import SLIP_ANGLE_MAX
 from sims.errors import UserError
 
@@ -277,7 +277,7 @@ def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
         "--tyre",
         default=DEFAULT_TYRE,
         metavar="NAME_OR_PATH",
-        help="shipped tyre name or path to a tyre TOML file",
+        help=f"shipped tyre ({', '.join(shipped_tyres())}) or path to a tyre TOML file",
     )
     if with_load_and_dt:
         common.add_argument(
@@ -348,7 +348,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--slip-to", type=float, default=0.6, help="final slip, [-1, 1)")
     p.add_argument("--duration-s", type=float, default=5.0, help="sweep duration, (0, 3600] s")
     p.add_argument(
-        "--lead-in-s", type=float, default=0.0, help="time held at --slip-from first, [0, 3600] s"
+        "--lead-in-s",
+        type=float,
+        default=0.0,
+        help="time held at --slip-from first so the deflections settle, [0, 3600] s",
     )
     p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
     p.set_defaults(func=cmd_slip_sweep)
