@@ -36,16 +36,21 @@ def exponential_inverse_slope(
     ratio: float, peak: float, shape: float, x_max: float
 ) -> tuple[float, float]:
     """Slip magnitude (>= 0) at which the exponential curve reaches ``|ratio|``, and the
-    derivative of that slip with respect to ``|ratio|`` (0 where clamped).
+    derivative of that slip with respect to ``|ratio|``.
 
-    The logarithm's argument is kept below 1 and the result clamped to ``x_max``.
+    The logarithm's argument is kept below 1 and the result clamped to ``x_max``. Where
+    clamped, the slope is the one at the clamp (``exp(shape*x_max)/(shape*peak)``), not 0:
+    the kernel's implicit step uses it as a Jacobian, and a zero there makes the step from the
+    friction limit explicit, which overshoots the narrow band below the peak and locks into a
+    period-2 oscillation at high slip, slip angle or speed.
     """
     q = abs(ratio) / peak
+    clamp_slope = math.exp(shape * x_max) / (shape * peak)
     if q >= 1.0:
-        return x_max, 0.0
+        return x_max, clamp_slope
     x = -math.log1p(-q) / shape
     if x >= x_max:
-        return x_max, 0.0
+        return x_max, clamp_slope
     return x, 1.0 / (shape * peak * (1.0 - q))
 
 
@@ -79,12 +84,14 @@ def table_inverse_slope(
     ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float
 ) -> tuple[float, float]:
     """Slip magnitude (>= 0) at which a dense, strictly increasing table reaches ``|ratio|``,
-    and its derivative with respect to ``|ratio|`` (0 where clamped)."""
+    and its derivative with respect to ``|ratio|`` (where clamped: the slope of the segment
+    at the clamp, for the same reason as in :func:`exponential_inverse_slope`)."""
     q = abs(ratio)
     n = ratios.shape[0]
     if q >= ratios[n - 1]:
         x = xs[n - 1]
-        return (x if x < x_max else x_max), 0.0
+        last_slope = (xs[n - 1] - xs[n - 2]) / (ratios[n - 1] - ratios[n - 2])
+        return (x if x < x_max else x_max), last_slope
     lo = 0
     hi = n - 1
     while hi - lo > 1:
@@ -96,7 +103,7 @@ def table_inverse_slope(
     slope = (xs[hi] - xs[lo]) / (ratios[hi] - ratios[lo])
     x = xs[lo] + (q - ratios[lo]) * slope
     if x >= x_max:
-        return x_max, 0.0
+        return x_max, slope
     return x, slope
 
 

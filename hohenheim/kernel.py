@@ -18,10 +18,13 @@ Per wheel and step (design brief, section 3; ISO 8855 axes in the ground plane):
 Integration is linearly implicit (a Rosenbrock-Euler step): the analytic Jacobian of ``v_sl``
 with respect to ``f``, then ``(I + dt*J) df = dt*(u - v_sl(f))``. It is stable
 for the stiff cases (light load, high speed, the infinite slope of ``|f|^c2`` at zero for
-``c2 < 1``) and keeps the steady state exact. The ground cannot transmit more than friction:
-the deflection is limited so that ``|F_s| <= peak*F_z``, and the total force (spring plus
-damper) is clamped to the same bound, so at lift-off (``F_z = 0``) forces vanish and the
-deflections relax to zero. Nothing divides by ``F_z``.
+``c2 < 1``) and keeps the steady state exact. Where an inverse curve is clamped (at and next
+to the friction limit) its slope is taken at the clamp, not as 0: a zero Jacobian there makes
+the step from the limit explicit, and at high slip, slip angle or speed it overshoots the
+narrow band below the peak into a period-2 oscillation of the force. The ground cannot
+transmit more than friction: the deflection is limited so that ``|F_s| <= peak*F_z``, and the
+total force (spring plus damper) is clamped to the same bound, so at lift-off (``F_z = 0``)
+forces vanish and the deflections relax to zero. Nothing divides by ``F_z``.
 """
 
 from __future__ import annotations
