@@ -10,7 +10,7 @@
 <mujoco model="tractor scene">
   <include file="tractor.xml"/>
 
-  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <option timestep="0.002" integrator="Euler" gravity="0 0 -9.81"/>
 
   <statistic center="1.4 0 1.0" extent="5"/>
 

@@ -4,7 +4,7 @@
 
   Frames: ISO 8855 (x forward, y left, z up). Chassis origin: on the ground, directly below the
   rear axle centre, in the as-built pose (tyres at unloaded radius r0, so the hubs are at
-  z = 0.85 m rear and 0.70 m front and the tyres just touch z = 0).
+  z = 0.85 m rear and 0.65 m front and the tyres just touch z = 0).
 
   No geom in this file makes MuJoCo contacts: all ground forces come from the tyre model through
   xfrc_applied. Brakes act through dof_frictionloss of the spin joints (0 here by default).
@@ -34,7 +34,7 @@
         <geom type="cylinder" size="0.85 0.26" zaxis="0 1 0" material="tyre"/>
       </default>
       <default class="tyre_front">
-        <geom type="cylinder" size="0.70 0.21" zaxis="0 1 0" material="tyre"/>
+        <geom type="cylinder" size="0.65 0.21" zaxis="0 1 0" material="tyre"/>
       </default>
       <default class="hub_rear">
         <geom type="cylinder" size="0.40 0.262" zaxis="0 1 0" material="rim"/>
@@ -46,7 +46,7 @@
         <geom type="box" size="0.035 0.265 0.06" pos="0 0 0.80" material="mark"/>
       </default>
       <default class="mark_front">
-        <geom type="box" size="0.035 0.215 0.06" pos="0 0 0.65" material="mark"/>
+        <geom type="box" size="0.035 0.215 0.06" pos="0 0 0.60" material="mark"/>
       </default>
     </default>
   </default>
@@ -112,7 +112,7 @@
       <site name="cog" pos="1.12 0 1.046" type="sphere" size="0.05" rgba="1 0 0 1"/>
 
       <!-- Oscillating (pendulum) front axle, pivot on the axle centre line at hub height. -->
-      <body name="front_axle" pos="2.80 0 0.70">
+      <body name="front_axle" pos="2.80 0 0.65">
         <joint name="front_axle_roll" type="hinge" axis="1 0 0" range="-8 8" damping="0"
                solreflimit="0.01 1"/>
         <inertial pos="0 0 0" mass="320" diaginertia="80 15 80"/>

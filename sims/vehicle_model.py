@@ -77,6 +77,7 @@ def build_model(
     spacing_m: float = 10.0,
     with_wheel_contacts: bool = False,
     timestep: float = 0.002,
+    nuserdata: int = 0,
 ) -> mujoco.MjModel:
     """Compile the scene with ``n_tractors`` tractors.
 
@@ -84,7 +85,10 @@ def build_model(
     radius). No geom makes contacts unless ``with_wheel_contacts``, which gives the four tyre
     cylinders of every tractor and the floor ``contype = conaffinity = 1`` (benchmark variant: the
     tractor on MuJoCo's own cylinder-plane contacts instead of the tyre model).
-    ``timestep`` [s]; the integrator is implicitfast (from scene.xml).
+    ``timestep`` [s]; the integrator is Euler (as in scene.xml). ``nuserdata`` sizes
+    ``MjData.userdata``, where the coupling keeps the tyre and driver states. ``spacing_m`` may
+    be 0: tractors never touch (no contacts), and identical world coordinates make a tractor's
+    numbers independent of its place in a batch.
     """
     if n_tractors < 1:
         raise ValueError("n_tractors must be >= 1")
@@ -93,15 +97,16 @@ def build_model(
     if n_tractors == 1:
         spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     else:
-        if spacing_m <= 0.0:
-            raise ValueError("spacing_m must be > 0")
+        if spacing_m < 0.0:
+            raise ValueError("spacing_m must be >= 0")
         spec = _scene_spec_without_tractor()
         for i in range(n_tractors):
             child = mujoco.MjSpec.from_file(str(TRACTOR_XML))
             frame = spec.worldbody.add_frame(pos=[0.0, i * spacing_m, 0.0])
             spec.attach(child, frame=frame, prefix=tractor_prefix(i, n_tractors))
     spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.nuserdata = nuserdata
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     if with_wheel_contacts:
         for geom in spec.geoms:
             if geom.name == _FLOOR or _TYRE_RE.search(geom.name):

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hohenheim import load_tyre
 from models import model_dir
 from sims.vehicle_model import (
     SCENE_XML,
@@ -106,7 +107,9 @@ def test_geometry_and_com_height(model: mujoco.MjModel) -> None:
     hubs = d.site_xpos[idx.hub_site_ids]
     r0 = model.geom_size[idx.tyre_geom_ids, 0]
     np.testing.assert_allclose(hubs[:, 2], r0)  # tyres just touch the ground
-    np.testing.assert_allclose(r0, [0.70, 0.70, 0.85, 0.85])
+    # The drawn tyres are the tyre files' unloaded radii (front 420/70 R28, rear 520/70 R38).
+    front, rear = (load_tyre(n).geometry.unloaded_radius for n in ("420-70R28", "520-70R38"))
+    np.testing.assert_allclose(r0, [front, front, rear, rear])
     assert hubs[0, 0] - hubs[2, 0] == pytest.approx(2.80)  # wheelbase
     assert hubs[0, 1] - hubs[1, 1] == pytest.approx(1.90)  # front track
     assert hubs[2, 1] - hubs[3, 1] == pytest.approx(1.90)  # rear track

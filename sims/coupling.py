@@ -1,0 +1,596 @@
+"""The coupling of the Hohenheim tyres to MuJoCo, compiled: one physics step for all wheels.
+
+Each step (design brief, section 5):
+
+1. ``mj_step1``: positions, velocities, ``xpos``/``xmat``/``cvel`` of the wheels for this state;
+2. :func:`pre_step`: per wheel the hub kinematics in the ground frame of the terrain below it,
+   the vertical force with runout, the tyre deflection states advanced once, and the forces and
+   the rolling-resistance moment written to ``xfrc_applied`` at the wheel's centre of mass
+   (a force ``F`` at the contact point ``P`` adds the torque ``(P - xipos) x F``); then the
+   drivers set steering, drive torques and brakes;
+3. ``mj_step2``: actuation, accelerations, integration;
+4. :func:`post_step`: a finiteness and sanity check and one row of the recording.
+
+:func:`advance` runs this loop for many steps in compiled code, calling ``mj_step1`` and
+``mj_step2`` through their C addresses (:mod:`sims.mjc`); :class:`sims.simulation.Simulation`
+falls back to stepping from Python with the same functions where that is unavailable.
+
+The tyre deflections (``f_x``, ``f_y``, and the last radial deflection, which sizes the
+footprint) and the drivers' integrators live in ``MjData.userdata``, so ``mj_resetData``,
+``MjData`` copies and ``mj_getState``/``mj_setState`` carry them with the physics state.
+
+Wheel ground frame: ``n`` = terrain normal (mean over the footprint), ``e_x = a x n`` with
+``a`` the wheel's axle (body y axis), ``e_y = n x e_x``. Contact point ``P = hub - h*n`` with
+``h`` the hub's height above the effective ground along ``n``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hohenheim import kernel as tk
+from sims import driver as drv
+from sims.mjc import call_model_data
+from sims.terrain import footprint_ground
+
+# Per-wheel layout (int64 columns).
+WL_BODY = 0
+WL_ROOT_BODY = 1
+WL_SPIN_QPOS = 2
+WL_SPIN_DOF = 3
+WL_TRACTOR = 4
+N_WL = 5
+
+# Per-tractor layout (int64 columns).
+TL_CHASSIS = 0
+TL_ROOT_QPOS = 1
+TL_ROOT_DOF = 2
+TL_SEAT_ACCEL = 3
+TL_SEAT_GYRO = 4
+TL_STEER_ACT = 5  # 2 columns: fl, fr
+TL_DRIVE_ACT = 7  # 4 columns: fl, fr, rl, rr
+TL_SPIN_DOF = 11  # 4 columns
+TL_FIRST_WHEEL = 15
+TL_N_DOF = 16  # the tractor's dofs are root_dof .. root_dof + n_dof - 1
+TL_N_QPOS = 17
+N_TL = 18
+
+# Per-wheel outputs of the last step.
+WO_FX = 0  # N, longitudinal force in the wheel ground frame
+WO_FY = 1  # N, lateral
+WO_FZ = 2  # N, wheel load (along the terrain normal)
+WO_SLIP = 3
+WO_SLIP_ANGLE = 4  # rad
+WO_OMEGA = 5  # rad/s, absolute spin rate
+WO_DEFL_Z = 6  # m, radial deflection
+WO_DEFL_X = 7  # m, tyre deflection states
+WO_DEFL_Y = 8
+WO_VX = 9  # m/s, hub velocity in the wheel ground frame
+WO_VY = 10
+WO_PX = 11  # m, contact point (world)
+WO_PY = 12
+WO_PZ = 13
+WO_M_ROLL = 14  # N m, rolling-resistance moment about the axle
+N_WO = 15
+
+#: Tyre state per wheel in ``userdata``: f_x, f_y (m), last radial deflection (m).
+WHEEL_STATES = 3
+#: Driver state per tractor in ``userdata``: the speed-error integral (m).
+DRIVER_STATES = 1
+
+#: Recorded columns per tractor (SI: s, m, rad, m/s, rad/s, m/s^2, N m) ...
+BASE_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "speed",
+    "yaw_rate",
+    "roll_rate",
+    "pitch_rate",
+    "seat_ax",
+    "seat_ay",
+    "seat_az",
+    "steer_fl",
+    "steer_fr",
+    "drive_torque",
+    "brake_torque",
+)
+#: ... and per wheel ``<quantity>_<wheel>``: forces (N), slip, slip angle (rad), absolute spin
+#: rate (rad/s), radial deflection and tyre deflection states (m), hub speed along e_x (m/s).
+WHEEL_QUANTITIES = (
+    ("Fx", WO_FX),
+    ("Fy", WO_FY),
+    ("Fz", WO_FZ),
+    ("slip", WO_SLIP),
+    ("slip_angle", WO_SLIP_ANGLE),
+    ("omega", WO_OMEGA),
+    ("defl_z", WO_DEFL_Z),
+    ("defl_x", WO_DEFL_X),
+    ("defl_y", WO_DEFL_Y),
+    ("vx", WO_VX),
+)
+WHEEL_NAMES = ("fl", "fr", "rl", "rr")
+COLUMNS = BASE_COLUMNS + tuple(f"{q}_{w}" for w in WHEEL_NAMES for q, _ in WHEEL_QUANTITIES)
+N_BASE = len(BASE_COLUMNS)
+N_COLUMNS = len(COLUMNS)
+_WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
+
+#: Sanity limits: beyond them a run stops with an error naming time, wheel and quantity.
+MAX_SPEED = 100.0  # m/s, any dof velocity of the chassis
+MAX_SPIN = 500.0  # rad/s
+MAX_LOAD = 2e6  # N
+
+#: Codes of the quantity that failed the check (see :data:`FAILURE_NAMES`).
+FAILURE_NAMES = (
+    "chassis position",
+    "chassis velocity",
+    "F_x",
+    "F_y",
+    "F_z",
+    "spin rate",
+    "seat acceleration",
+)
+
+
+@njit(cache=True, inline="always")
+def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True)
+def tyre_forces(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    xipos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xfrc: np.ndarray,
+    tyre_state: np.ndarray,
+    wheel_layout: np.ndarray,
+    lane_y: np.ndarray,
+    params: np.ndarray,
+    tables: np.ndarray,
+    header: np.ndarray,
+    heights: np.ndarray,
+    n_samples: int,
+    dt: float,
+    tyre_out: np.ndarray,
+    wheel_out: np.ndarray,
+) -> None:
+    """Advance every wheel's tyre states once and write its forces into ``xfrc_applied``."""
+    friction = header[6]
+    for w in range(wheel_layout.shape[0]):
+        body = wheel_layout[w, WL_BODY]
+        root = wheel_layout[w, WL_ROOT_BODY]
+        p = params[w]
+        hx, hy, hz = xpos[body, 0], xpos[body, 1], xpos[body, 2]
+        # Axle = body y axis in world (column 1 of the row-major rotation matrix).
+        ax, ay, az = xmat[body, 1], xmat[body, 4], xmat[body, 7]
+        # Hub velocity from the com-based cvel (reference point: subtree_com of the root).
+        wx, wy, wz = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+        rx = hx - subtree_com[root, 0]
+        ry = hy - subtree_com[root, 1]
+        rz = hz - subtree_com[root, 2]
+        cx, cy, cz = _cross(wx, wy, wz, rx, ry, rz)
+        vx = cvel[body, 3] + cx
+        vy = cvel[body, 4] + cy
+        vz = cvel[body, 5] + cz
+        # Footprint along the horizontal heading, sized by the last radial deflection.
+        heading = math.hypot(ax, ay)
+        fwd_x = ay / heading if heading > 0.0 else 1.0
+        fwd_y = -ax / heading if heading > 0.0 else 0.0
+        deflection = tyre_state[w, 2]
+        r0 = p[tk.P_UNLOADED_RADIUS]
+        half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
+        half = min(max(half, 0.01), r0)
+        zg, nx, ny, nz = footprint_ground(
+            header, heights, hx, hy - lane_y[w], fwd_x, fwd_y, half, n_samples
+        )
+        # Wheel ground frame.
+        ex, ey, ez = _cross(ax, ay, az, nx, ny, nz)
+        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if norm < 1e-9:  # axle along the normal (wheel on its side): no tyre forces
+            ex, ey, ez, norm = 1.0, 0.0, 0.0, 1.0
+        ex /= norm
+        ey /= norm
+        ez /= norm
+        lx, ly, lz = _cross(nx, ny, nz, ex, ey, ez)
+        height = (hz - zg) * nz
+        height_rate = vx * nx + vy * ny + vz * nz
+        omega = wx * ax + wy * ay + wz * az
+        phi = qpos[wheel_layout[w, WL_SPIN_QPOS]]
+        phi_rate = qvel[wheel_layout[w, WL_SPIN_DOF]]
+        load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
+        v_long = vx * ex + vy * ey + vz * ez
+        v_lat = vx * lx + vy * ly + vz * lz
+        out = tyre_out[w]
+        tk.wheel_step(p, tables[w], v_long, v_lat, omega, load, friction, tyre_state[w], dt, out)
+        tyre_state[w, 2] = radial
+        fx = out[tk.OUT_FX]
+        fy = out[tk.OUT_FY]
+        # Force in world and its moment about the wheel's centre of mass.
+        force_x = fx * ex + fy * lx + load * nx
+        force_y = fx * ey + fy * ly + load * ny
+        force_z = fx * ez + fy * lz + load * nz
+        px = hx - height * nx
+        py = hy - height * ny
+        pz = hz - height * nz
+        mx, my, mz = _cross(
+            px - xipos[body, 0],
+            py - xipos[body, 1],
+            pz - xipos[body, 2],
+            force_x,
+            force_y,
+            force_z,
+        )
+        roll_moment = out[tk.OUT_M_ROLL]
+        xfrc[body, 0] = force_x
+        xfrc[body, 1] = force_y
+        xfrc[body, 2] = force_z
+        xfrc[body, 3] = mx + roll_moment * ax
+        xfrc[body, 4] = my + roll_moment * ay
+        xfrc[body, 5] = mz + roll_moment * az
+        wo = wheel_out[w]
+        wo[WO_FX] = fx
+        wo[WO_FY] = fy
+        wo[WO_FZ] = load
+        wo[WO_SLIP] = out[tk.OUT_SLIP]
+        wo[WO_SLIP_ANGLE] = out[tk.OUT_SLIP_ANGLE]
+        wo[WO_OMEGA] = omega
+        wo[WO_DEFL_Z] = radial
+        wo[WO_DEFL_X] = tyre_state[w, 0]
+        wo[WO_DEFL_Y] = tyre_state[w, 1]
+        wo[WO_VX] = v_long
+        wo[WO_VY] = v_lat
+        wo[WO_PX] = px
+        wo[WO_PY] = py
+        wo[WO_PZ] = pz
+        wo[WO_M_ROLL] = roll_moment
+
+
+@njit(cache=True)
+def _yaw_of(qpos: np.ndarray, adr: int) -> float:
+    qw, qx, qy, qz = qpos[adr + 3], qpos[adr + 4], qpos[adr + 5], qpos[adr + 6]
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+@njit(cache=True)
+def _forward_speed(qvel: np.ndarray, xmat: np.ndarray, chassis: int, dof: int) -> float:
+    return (
+        qvel[dof] * xmat[chassis, 0]
+        + qvel[dof + 1] * xmat[chassis, 3]
+        + qvel[dof + 2] * xmat[chassis, 6]
+    )
+
+
+@njit(cache=True)
+def drivers(
+    t: float,
+    dt: float,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    xmat: np.ndarray,
+    ctrl: np.ndarray,
+    frictionloss: np.ndarray,
+    driver_state: np.ndarray,
+    tractor_layout: np.ndarray,
+    driver_rows: np.ndarray,
+    speed_tables: np.ndarray,
+    lane_y_tractor: np.ndarray,
+    wheel_out: np.ndarray,
+    commands: np.ndarray,
+) -> None:
+    """Every tractor's driver: steering, drive torques and brakes for this step."""
+    for i in range(tractor_layout.shape[0]):
+        lay = tractor_layout[i]
+        chassis = lay[TL_CHASSIS]
+        qadr = lay[TL_ROOT_QPOS]
+        first = lay[TL_FIRST_WHEEL]
+        speed = _forward_speed(qvel, xmat, chassis, lay[TL_ROOT_DOF])
+        omega_front = 0.5 * (wheel_out[first, WO_OMEGA] + wheel_out[first + 1, WO_OMEGA])
+        omega_rear = 0.5 * (wheel_out[first + 2, WO_OMEGA] + wheel_out[first + 3, WO_OMEGA])
+        cmd = commands[i]
+        drv.driver_step(
+            t,
+            dt,
+            driver_rows[i],
+            speed_tables[i],
+            driver_state[i],
+            qpos[qadr],
+            qpos[qadr + 1] - lane_y_tractor[i],
+            _yaw_of(qpos, qadr),
+            speed,
+            omega_front,
+            omega_rear,
+            cmd,
+        )
+        ctrl[lay[TL_STEER_ACT]] = cmd[0]
+        ctrl[lay[TL_STEER_ACT + 1]] = cmd[1]
+        for k in range(4):
+            ctrl[lay[TL_DRIVE_ACT + k]] = cmd[2 + k]
+            frictionloss[lay[TL_SPIN_DOF + k]] = cmd[6 + k]
+
+
+@njit(cache=True)
+def pre_step(
+    t: float,
+    dt: float,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    xipos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xfrc: np.ndarray,
+    ctrl: np.ndarray,
+    frictionloss: np.ndarray,
+    tyre_state: np.ndarray,
+    driver_state: np.ndarray,
+    wheel_layout: np.ndarray,
+    lane_y: np.ndarray,
+    params: np.ndarray,
+    tables: np.ndarray,
+    header: np.ndarray,
+    heights: np.ndarray,
+    n_samples: int,
+    tractor_layout: np.ndarray,
+    driver_rows: np.ndarray,
+    speed_tables: np.ndarray,
+    lane_y_tractor: np.ndarray,
+    tyre_out: np.ndarray,
+    wheel_out: np.ndarray,
+    commands: np.ndarray,
+) -> None:
+    """Between ``mj_step1`` and ``mj_step2``: tyre forces, then the drivers."""
+    tyre_forces(
+        qpos,
+        qvel,
+        xpos,
+        xmat,
+        xipos,
+        cvel,
+        subtree_com,
+        xfrc,
+        tyre_state,
+        wheel_layout,
+        lane_y,
+        params,
+        tables,
+        header,
+        heights,
+        n_samples,
+        dt,
+        tyre_out,
+        wheel_out,
+    )
+    drivers(
+        t,
+        dt,
+        qpos,
+        qvel,
+        xmat,
+        ctrl,
+        frictionloss,
+        driver_state,
+        tractor_layout,
+        driver_rows,
+        speed_tables,
+        lane_y_tractor,
+        wheel_out,
+        commands,
+    )
+
+
+@njit(cache=True)
+def check(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    sensordata: np.ndarray,
+    tractor_layout: np.ndarray,
+    wheel_out: np.ndarray,
+) -> tuple[int, int, int]:
+    """First failing ``(tractor, wheel or -1, quantity code)``, or ``(-1, -1, -1)``."""
+    for i in range(tractor_layout.shape[0]):
+        lay = tractor_layout[i]
+        for k in range(lay[TL_N_QPOS]):
+            if not math.isfinite(qpos[lay[TL_ROOT_QPOS] + k]):
+                return i, -1, 0
+        for k in range(lay[TL_N_DOF]):
+            v = qvel[lay[TL_ROOT_DOF] + k]
+            if not math.isfinite(v):
+                return i, -1, 1
+            if k < 6 and abs(v) > MAX_SPEED:
+                return i, -1, 1
+        for k in range(3):
+            if not math.isfinite(sensordata[lay[TL_SEAT_ACCEL] + k]):
+                return i, -1, 6
+        first = lay[TL_FIRST_WHEEL]
+        for j in range(4):
+            wo = wheel_out[first + j]
+            if not math.isfinite(wo[WO_FX]):
+                return i, j, 2
+            if not math.isfinite(wo[WO_FY]):
+                return i, j, 3
+            if not math.isfinite(wo[WO_FZ]) or wo[WO_FZ] > MAX_LOAD:
+                return i, j, 4
+            if not math.isfinite(wo[WO_OMEGA]) or abs(wo[WO_OMEGA]) > MAX_SPIN:
+                return i, j, 5
+    return -1, -1, -1
+
+
+@njit(cache=True)
+def record_row(
+    t: float,
+    qpos: np.ndarray,
+    xmat: np.ndarray,
+    qvel: np.ndarray,
+    sensordata: np.ndarray,
+    gravity: float,
+    tractor_layout: np.ndarray,
+    wheel_out: np.ndarray,
+    commands: np.ndarray,
+    lane_y_tractor: np.ndarray,
+    wheel_columns: np.ndarray,
+    row: np.ndarray,
+) -> None:
+    """One recording row ``row[T, N_COLUMNS]`` for every tractor (columns: :data:`COLUMNS`)."""
+    nq = wheel_columns.shape[0]
+    for i in range(tractor_layout.shape[0]):
+        lay = tractor_layout[i]
+        r = row[i]
+        adr = lay[TL_ROOT_QPOS]
+        dof = lay[TL_ROOT_DOF]
+        chassis = lay[TL_CHASSIS]
+        qw, qx, qy, qz = qpos[adr + 3], qpos[adr + 4], qpos[adr + 5], qpos[adr + 6]
+        r[0] = t
+        r[1] = qpos[adr]
+        r[2] = qpos[adr + 1] - lane_y_tractor[i]
+        r[3] = qpos[adr + 2]
+        r[4] = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+        r[5] = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
+        r[6] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        r[7] = _forward_speed(qvel, xmat, chassis, dof)
+        # Free-joint angular velocity is in the body frame; yaw rate is its world z part.
+        r[8] = xmat[chassis, 6] * qvel[dof + 3] + xmat[chassis, 7] * qvel[dof + 4]
+        r[8] += xmat[chassis, 8] * qvel[dof + 5]
+        gyro = lay[TL_SEAT_GYRO]
+        r[9] = sensordata[gyro]
+        r[10] = sensordata[gyro + 1]
+        # Seat acceleration: the accelerometer's specific force less gravity, seat frame.
+        acc = lay[TL_SEAT_ACCEL]
+        r[11] = sensordata[acc] - gravity * xmat[chassis, 6]
+        r[12] = sensordata[acc + 1] - gravity * xmat[chassis, 7]
+        r[13] = sensordata[acc + 2] - gravity * xmat[chassis, 8]
+        cmd = commands[i]
+        r[14] = cmd[0]
+        r[15] = cmd[1]
+        r[16] = cmd[2] + cmd[3] + cmd[4] + cmd[5]
+        r[17] = cmd[6] + cmd[7] + cmd[8] + cmd[9]
+        first = lay[TL_FIRST_WHEEL]
+        for j in range(4):
+            for q in range(nq):
+                r[N_BASE + j * nq + q] = wheel_out[first + j, wheel_columns[q]]
+
+
+@njit(cache=True)
+def advance(
+    step1: np.uint64,
+    step2: np.uint64,
+    model_ptr: np.uint64,
+    data_ptr: np.uint64,
+    n_steps: int,
+    t0: float,
+    dt: float,
+    gravity: float,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    xipos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xfrc: np.ndarray,
+    ctrl: np.ndarray,
+    frictionloss: np.ndarray,
+    sensordata: np.ndarray,
+    tyre_state: np.ndarray,
+    driver_state: np.ndarray,
+    wheel_layout: np.ndarray,
+    lane_y: np.ndarray,
+    params: np.ndarray,
+    tables: np.ndarray,
+    header: np.ndarray,
+    heights: np.ndarray,
+    n_samples: int,
+    tractor_layout: np.ndarray,
+    driver_rows: np.ndarray,
+    speed_tables: np.ndarray,
+    lane_y_tractor: np.ndarray,
+    tyre_out: np.ndarray,
+    wheel_out: np.ndarray,
+    commands: np.ndarray,
+    wheel_columns: np.ndarray,
+    record: np.ndarray,
+    record_every: int,
+    record_offset: int,
+    status: np.ndarray,
+) -> int:
+    """Run ``n_steps`` coupled steps in compiled code; returns the steps done.
+
+    Every ``record_every``-th step (counted from ``record_offset``) writes a row of ``record``
+    ``[rows, T, N_COLUMNS]``. On a failed check ``status`` gets ``[tractor, wheel, quantity]``
+    and the loop stops after recording the failing step.
+    """
+    rows = 0
+    for k in range(n_steps):
+        t = t0 + k * dt
+        call_model_data(step1, model_ptr, data_ptr)
+        pre_step(
+            t,
+            dt,
+            qpos,
+            qvel,
+            xpos,
+            xmat,
+            xipos,
+            cvel,
+            subtree_com,
+            xfrc,
+            ctrl,
+            frictionloss,
+            tyre_state,
+            driver_state,
+            wheel_layout,
+            lane_y,
+            params,
+            tables,
+            header,
+            heights,
+            n_samples,
+            tractor_layout,
+            driver_rows,
+            speed_tables,
+            lane_y_tractor,
+            tyre_out,
+            wheel_out,
+            commands,
+        )
+        call_model_data(step2, model_ptr, data_ptr)
+        bad_tractor, bad_wheel, bad_quantity = check(
+            qpos, qvel, sensordata, tractor_layout, wheel_out
+        )
+        if (record_offset + k + 1) % record_every == 0 or bad_tractor >= 0:
+            if rows < record.shape[0]:
+                record_row(
+                    t + dt,
+                    qpos,
+                    xmat,
+                    qvel,
+                    sensordata,
+                    gravity,
+                    tractor_layout,
+                    wheel_out,
+                    commands,
+                    lane_y_tractor,
+                    wheel_columns,
+                    record[rows],
+                )
+                rows += 1
+        if bad_tractor >= 0:
+            status[0] = bad_tractor
+            status[1] = bad_wheel
+            status[2] = bad_quantity
+            status[3] = rows
+            return k + 1
+    status[3] = rows
+    return n_steps

@@ -1,0 +1,470 @@
+"""The tractor simulation: one MjModel holding one or many tractors on Hohenheim tyres.
+
+>>> from sims.simulation import Simulation, TractorSetup
+>>> sim = Simulation([TractorSetup.standard(speed=10.0)])
+>>> rec = sim.run(1.0)
+>>> round(sim.wheel("rl").force[2] / 1000)  # wheel load, kN  # doctest: +SKIP
+22
+
+Every tractor is driven by its :class:`~sims.driver.DriverConfig`; all share the terrain, each
+in its own lane (the terrain is looked up at ``y - lane_y``), so a batch of tractors in one
+model drives identical ground. The coupled step is compiled (:mod:`sims.coupling`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hohenheim import TyreParams, load_tyre, pack_params
+from sims import coupling as cp
+from sims import mjc
+from sims.driver import DriverConfig, pack_driver
+from sims.errors import UserError
+from sims.terrain import Terrain, flat
+from sims.vehicle_model import (
+    IS_FRONT,
+    WHEELS,
+    TractorIndex,
+    build_model,
+    static_axle_loads,
+    total_mass,
+    tractor_index,
+)
+
+FRONT_TYRE = "420-70R28"
+REAR_TYRE = "520-70R38"
+
+
+class SimulationError(UserError):
+    """A run turned non-finite or absurd; ``recording`` holds the data up to there."""
+
+    def __init__(self, message: str, recording: Recording | None = None) -> None:
+        super().__init__(message)
+        self.recording = recording
+
+
+@dataclass(frozen=True)
+class TractorSetup:
+    """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI)."""
+
+    tyres: tuple[TyreParams, TyreParams, TyreParams, TyreParams]
+    driver: DriverConfig = field(default_factory=DriverConfig)
+    initial_speed: float = 0.0  # m/s, forward
+    initial_x: float = 0.0  # m
+    initial_yaw: float = 0.0  # rad
+
+    @classmethod
+    def standard(cls, speed: float = 0.0, **driver: object) -> TractorSetup:
+        """The standard tractor on its shipped tyres, holding ``speed`` (m/s)."""
+        front, rear = load_tyre(FRONT_TYRE), load_tyre(REAR_TYRE)
+        config = DriverConfig(speed_profile=((0.0, speed),), **driver)  # type: ignore[arg-type]
+        return cls((front, front, rear, rear), config, initial_speed=speed)
+
+
+@dataclass
+class WheelState:
+    """One wheel after the last step (SI; forces in the wheel ground frame x, y, normal)."""
+
+    force: np.ndarray  # N, (F_x, F_y, F_z)
+    slip: float
+    slip_angle: float  # rad
+    omega: float  # rad/s, absolute spin rate
+    radial_deflection: float  # m
+    deflection: np.ndarray  # m, tyre deflection states (f_x, f_y)
+    contact_point: np.ndarray  # m, world
+    rolling_moment: float  # N m
+
+
+@dataclass
+class Recording:
+    """Recorded rows ``data[row, tractor, column]`` with ``columns`` = :data:`COLUMNS`."""
+
+    data: np.ndarray
+    columns: tuple[str, ...] = cp.COLUMNS
+
+    def tractor(self, i: int = 0) -> dict[str, np.ndarray]:
+        """Column name -> time series of tractor ``i``."""
+        return {name: self.data[:, i, k] for k, name in enumerate(self.columns)}
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    def write_csv(self, path: str | Path, tractor: int = 0) -> None:
+        """Write one tractor's time series as CSV (header: the column names)."""
+        np.savetxt(
+            path,
+            self.data[:, tractor, :],
+            delimiter=",",
+            header=",".join(self.columns),
+            comments="",
+            fmt="%.9g",
+        )
+
+
+def _concat(parts: list[np.ndarray], n_tractors: int) -> Recording:
+    if not parts:
+        return Recording(np.zeros((0, n_tractors, cp.N_COLUMNS)))
+    return Recording(np.concatenate(parts, axis=0))
+
+
+class Simulation:
+    """Tractors on Hohenheim tyres in one MuJoCo model, stepped with the tyre coupling."""
+
+    def __init__(
+        self,
+        tractors: Sequence[TractorSetup],
+        terrain: Terrain | None = None,
+        timestep: float = 0.002,
+        footprint_samples: int = 9,
+        spacing_m: float = 0.0,
+        compiled: bool = True,
+    ) -> None:
+        if not tractors:
+            raise UserError("a simulation needs at least one tractor")
+        if not 1e-4 <= timestep <= 0.01:
+            raise UserError(f"timestep = {timestep:g} s: allowed 0.0001 to 0.01 s")
+        self.setups = tuple(tractors)
+        self.terrain = terrain if terrain is not None else flat()
+        self.n_tractors = len(self.setups)
+        self.n_wheels = 4 * self.n_tractors
+        self.footprint_samples = int(footprint_samples)
+        nuser = self.n_wheels * cp.WHEEL_STATES + self.n_tractors * cp.DRIVER_STATES
+        self.model = build_model(self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser)
+        self.data = mujoco.MjData(self.model)
+        self.indices: list[TractorIndex] = [
+            tractor_index(self.model, i, self.n_tractors) for i in range(self.n_tractors)
+        ]
+        self.dt = float(self.model.opt.timestep)
+        self.gravity = float(np.linalg.norm(self.model.opt.gravity))
+        self._addresses = mjc.step_addresses() if compiled else None
+        self._pack()
+        self.reset()
+
+    # ----------------------------------------------------------------- set-up
+    def _pack(self) -> None:
+        m = self.model
+        tyres = [t for s in self.setups for t in s.tyres]
+        self.params, self.tables = pack_params(tyres)
+        self.wheel_layout = np.zeros((self.n_wheels, cp.N_WL), dtype=np.int64)
+        self.tractor_layout = np.zeros((self.n_tractors, cp.N_TL), dtype=np.int64)
+        self.lane_y_tractor = np.zeros(self.n_tractors)
+        self.driver_rows = np.zeros((self.n_tractors, len(pack_driver(DriverConfig(), 1, 1, 1)[0])))
+        self.speed_tables = np.zeros(
+            (self.n_tractors, *pack_driver(DriverConfig(), 1, 1, 1)[1].shape)
+        )
+        for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
+            body0 = m.body_pos[idx.chassis_body]
+            self.lane_y_tractor[i] = body0[1]
+            for j in range(4):
+                w = 4 * i + j
+                body = int(idx.body_ids[j])
+                self.wheel_layout[w] = (
+                    body,
+                    int(m.body_rootid[body]),
+                    int(idx.spin_qposadr[j]),
+                    int(idx.spin_dofadr[j]),
+                    i,
+                )
+            lay = self.tractor_layout[i]
+            lay[cp.TL_CHASSIS] = idx.chassis_body
+            lay[cp.TL_ROOT_QPOS] = idx.root_qposadr
+            lay[cp.TL_ROOT_DOF] = idx.root_dofadr
+            lay[cp.TL_SEAT_ACCEL] = idx.seat_accel_adr
+            lay[cp.TL_SEAT_GYRO] = idx.seat_gyro_adr
+            lay[cp.TL_STEER_ACT : cp.TL_STEER_ACT + 2] = idx.steer_act_ids
+            lay[cp.TL_DRIVE_ACT : cp.TL_DRIVE_ACT + 4] = idx.drive_act_ids
+            lay[cp.TL_SPIN_DOF : cp.TL_SPIN_DOF + 4] = idx.spin_dofadr
+            lay[cp.TL_FIRST_WHEEL] = 4 * i
+            lay[cp.TL_N_DOF] = self._tractor_dofs(idx)
+            lay[cp.TL_N_QPOS] = self._tractor_dofs(idx) + 1
+            rear_radius = setup.tyres[2].geometry.rolling_radius
+            front_radius = setup.tyres[0].geometry.rolling_radius
+            self.driver_rows[i], self.speed_tables[i] = pack_driver(
+                setup.driver, self.wheelbase(i), self.track(i), rear_radius / front_radius
+            )
+        self.lane_y = np.repeat(self.lane_y_tractor, 4)
+        self.header, self.heights = self.terrain.packed()
+        self.heights = np.ascontiguousarray(self.heights, dtype=np.float64)
+        self.tyre_out = np.zeros((self.n_wheels, 9))
+        self.wheel_out = np.zeros((self.n_wheels, cp.N_WO))
+        self.commands = np.zeros((self.n_tractors, 10))
+        self.status = np.full(4, -1, dtype=np.int64)
+        self._wheel_columns = cp._WHEEL_OUT_COLUMNS
+
+    def _tractor_dofs(self, idx: TractorIndex) -> int:
+        m = self.model
+        bodies = [b for b in range(m.nbody) if m.body_rootid[b] == idx.chassis_body]
+        return int(sum(m.body_dofnum[b] for b in bodies))
+
+    def wheelbase(self, tractor: int = 0) -> float:
+        """Distance front to rear axle (m), from the model."""
+        hubs = self.model.body_pos
+        idx = self.indices[tractor]
+        front_axle = self.model.body_pos[idx.front_axle_body][0]
+        return float(front_axle - hubs[idx.body_ids[2]][0])
+
+    def track(self, tractor: int = 0) -> float:
+        """Rear track width (m), from the model."""
+        idx = self.indices[tractor]
+        pos = self.model.body_pos
+        return float(pos[idx.body_ids[2]][1] - pos[idx.body_ids[3]][1])
+
+    # ------------------------------------------------------------- state views
+    def _views(self) -> None:
+        d = self.data
+        nw = self.n_wheels * cp.WHEEL_STATES
+        self.tyre_state = d.userdata[:nw].reshape(self.n_wheels, cp.WHEEL_STATES)
+        self.driver_state = d.userdata[nw:].reshape(self.n_tractors, cp.DRIVER_STATES)
+
+    def static_wheel_loads(self, tractor: int = 0) -> np.ndarray:
+        """Static wheel loads (N) of the tractor on level ground, fl, fr, rl, rr."""
+        loads = static_axle_loads(self.model, self.indices[tractor])
+        return np.where(IS_FRONT, loads.front / 2.0, loads.rear / 2.0)
+
+    def mass(self, tractor: int = 0) -> float:
+        """Total mass of a tractor (kg)."""
+        return total_mass(self.model, self.indices[tractor])
+
+    def reset(self) -> None:
+        """Reset to the initial state: each tractor in static equilibrium on level ground,
+        rolling at its initial speed, tyre deflections relaxed."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self._views()
+        for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
+            loads = self.static_wheel_loads(i)
+            sink = np.array([loads[j] / t.stiffness.vertical for j, t in enumerate(setup.tyres)])
+            rear_sink = sink[2:].mean()
+            front_sink = sink[:2].mean()
+            pitch = (front_sink - rear_sink) / self.wheelbase(i)
+            yaw = setup.initial_yaw
+            q = np.zeros(4)
+            mujoco.mju_euler2Quat(q, np.array([0.0, pitch, yaw]), "xyz")
+            adr = idx.root_qposadr
+            x0 = m.qpos0[adr : adr + 3]
+            ground = self.terrain.height(np.array(setup.initial_x), np.array(x0[1] * 0.0))
+            d.qpos[adr : adr + 3] = (setup.initial_x, x0[1], float(ground) - rear_sink)
+            d.qpos[adr + 3 : adr + 7] = q
+            v = setup.initial_speed
+            dof = idx.root_dofadr
+            d.qvel[dof : dof + 3] = (v * math.cos(yaw), v * math.sin(yaw), 0.0)
+            for j in range(4):
+                r = setup.tyres[j].geometry.rolling_radius
+                d.qvel[idx.spin_dofadr[j]] = v / r
+                self.tyre_state[4 * i + j, 2] = sink[j]
+            # Start the speed integrator where it carries the rolling resistance.
+            rr = sum(
+                t.tyre_ground.rolling_resistance * t.geometry.rolling_radius for t in setup.tyres
+            )
+            weight = self.mass(i) * self.gravity
+            ki = setup.driver.speed_integral_gain
+            if ki > 0 and v != 0.0:
+                self.driver_state[i, 0] = math.copysign(0.25 * rr * weight / ki, v)
+        mujoco.mj_forward(m, d)
+        self.model.dof_frictionloss[:] = 0.0
+        self.wheel_out[:] = 0.0
+        self.status[:] = -1
+
+    # ----------------------------------------------------------------- stepping
+    def _advance(
+        self, n_steps: int, record: np.ndarray, record_every: int, offset: int
+    ) -> tuple[int, int]:
+        m, d = self.model, self.data
+        self.status[:] = -1
+        t0 = float(d.time)
+        args_state = (
+            d.qpos,
+            d.qvel,
+            d.xpos,
+            d.xmat,
+            d.xipos,
+            d.cvel,
+            d.subtree_com,
+            d.xfrc_applied,
+            d.ctrl,
+            m.dof_frictionloss,
+        )
+        if self._addresses is not None:
+            done = cp.advance(
+                np.uint64(self._addresses[0]),
+                np.uint64(self._addresses[1]),
+                np.uint64(m._address),
+                np.uint64(d._address),
+                n_steps,
+                t0,
+                self.dt,
+                self.gravity,
+                *args_state,
+                d.sensordata,
+                self.tyre_state,
+                self.driver_state,
+                self.wheel_layout,
+                self.lane_y,
+                self.params,
+                self.tables,
+                self.header,
+                self.heights,
+                self.footprint_samples,
+                self.tractor_layout,
+                self.driver_rows,
+                self.speed_tables,
+                self.lane_y_tractor,
+                self.tyre_out,
+                self.wheel_out,
+                self.commands,
+                self._wheel_columns,
+                record,
+                record_every,
+                offset,
+                self.status,
+            )
+            return done, int(self.status[3])
+        rows = 0
+        for k in range(n_steps):
+            t = t0 + k * self.dt
+            mujoco.mj_step1(m, d)
+            cp.pre_step(
+                t,
+                self.dt,
+                *args_state,
+                self.tyre_state,
+                self.driver_state,
+                self.wheel_layout,
+                self.lane_y,
+                self.params,
+                self.tables,
+                self.header,
+                self.heights,
+                self.footprint_samples,
+                self.tractor_layout,
+                self.driver_rows,
+                self.speed_tables,
+                self.lane_y_tractor,
+                self.tyre_out,
+                self.wheel_out,
+                self.commands,
+            )
+            mujoco.mj_step2(m, d)
+            bad = cp.check(d.qpos, d.qvel, d.sensordata, self.tractor_layout, self.wheel_out)
+            if ((offset + k + 1) % record_every == 0 or bad[0] >= 0) and rows < len(record):
+                cp.record_row(
+                    t + self.dt,
+                    d.qpos,
+                    d.xmat,
+                    d.qvel,
+                    d.sensordata,
+                    self.gravity,
+                    self.tractor_layout,
+                    self.wheel_out,
+                    self.commands,
+                    self.lane_y_tractor,
+                    self._wheel_columns,
+                    record[rows],
+                )
+                rows += 1
+            if bad[0] >= 0:
+                self.status[:3] = bad
+                return k + 1, rows
+        return n_steps, rows
+
+    def _failure(self) -> str | None:
+        tractor, wheel, quantity = (int(v) for v in self.status[:3])
+        if tractor < 0:
+            return None
+        where = f"tractor {tractor}, " if self.n_tractors > 1 else ""
+        if wheel >= 0:
+            where += f"wheel {WHEELS[wheel]}, "
+        return (
+            f"the simulation became non-finite or absurd at t = {self.data.time:.3f} s: "
+            f"{where}{cp.FAILURE_NAMES[quantity]}"
+        )
+
+    def step(self, n_steps: int = 1) -> None:
+        """Advance ``n_steps`` physics steps without recording."""
+        done, _ = self._advance(n_steps, np.zeros((0, self.n_tractors, cp.N_COLUMNS)), 1 << 62, 0)
+        message = self._failure()
+        if message:
+            raise SimulationError(message)
+
+    def run(
+        self,
+        duration: float,
+        record_every: int = 1,
+        progress: Callable[[float, float], None] | None = None,
+        chunk: float = 1.0,
+    ) -> Recording:
+        """Advance by ``duration`` (s), recording every ``record_every``-th step; ``progress``
+        is called with (simulated time done, duration) after each ``chunk`` seconds."""
+        n_total = int(round(duration / self.dt))
+        per_chunk = max(1, int(round(chunk / self.dt)))
+        parts: list[np.ndarray] = []
+        done_total = 0
+        while done_total < n_total:
+            n = min(per_chunk, n_total - done_total)
+            buffer = np.zeros((n // record_every + 2, self.n_tractors, cp.N_COLUMNS))
+            done, rows = self._advance(n, buffer, record_every, done_total)
+            parts.append(buffer[:rows].copy())
+            done_total += done
+            message = self._failure()
+            if message:
+                raise SimulationError(message, _concat(parts, self.n_tractors))
+            if progress is not None:
+                progress(done_total * self.dt, n_total * self.dt)
+        return _concat(parts, self.n_tractors)
+
+    # ------------------------------------------------------------- read-outs
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    def wheel(self, name: str, tractor: int = 0) -> WheelState:
+        """The state of wheel ``name`` (fl, fr, rl, rr) after the last step."""
+        if name not in WHEELS:
+            raise UserError(f"unknown wheel {name!r}: allowed {', '.join(WHEELS)}")
+        w = 4 * tractor + WHEELS.index(name)
+        o = self.wheel_out[w]
+        return WheelState(
+            force=o[[cp.WO_FX, cp.WO_FY, cp.WO_FZ]].copy(),
+            slip=float(o[cp.WO_SLIP]),
+            slip_angle=float(o[cp.WO_SLIP_ANGLE]),
+            omega=float(o[cp.WO_OMEGA]),
+            radial_deflection=float(o[cp.WO_DEFL_Z]),
+            deflection=o[[cp.WO_DEFL_X, cp.WO_DEFL_Y]].copy(),
+            contact_point=o[[cp.WO_PX, cp.WO_PY, cp.WO_PZ]].copy(),
+            rolling_moment=float(o[cp.WO_M_ROLL]),
+        )
+
+    def seat_acceleration(self, tractor: int = 0) -> np.ndarray:
+        """Seat acceleration (m/s^2, seat frame) without gravity, after the last step."""
+        idx = self.indices[tractor]
+        adr = idx.seat_accel_adr
+        rot = self.data.xmat[idx.chassis_body].reshape(3, 3)
+        return self.data.sensordata[adr : adr + 3] - self.gravity * rot[2]
+
+    def speed(self, tractor: int = 0) -> float:
+        """Forward speed of the chassis (m/s)."""
+        idx = self.indices[tractor]
+        rot = self.data.xmat[idx.chassis_body].reshape(3, 3)
+        dof = idx.root_dofadr
+        return float(self.data.qvel[dof : dof + 3] @ rot[:, 0])
+
+    def position(self, tractor: int = 0) -> np.ndarray:
+        """Chassis origin (m, world; below the rear axle centre)."""
+        adr = self.indices[tractor].root_qposadr
+        return self.data.qpos[adr : adr + 3].copy()
+
+    def with_setups(self, tractors: Sequence[TractorSetup]) -> Simulation:
+        """A new simulation with other tractors on the same terrain and settings."""
+        return Simulation(tractors, self.terrain, self.dt, self.footprint_samples)
+
+
+def setup_with(setup: TractorSetup, **changes: object) -> TractorSetup:
+    """A copy of ``setup`` with fields replaced."""
+    return replace(setup, **changes)  # type: ignore[arg-type]
