@@ -83,7 +83,7 @@ def test_xml_files_load_with_all_names(path) -> None:
 def test_scene_has_cameras_options_and_offscreen_buffer(model: mujoco.MjModel) -> None:
     assert _missing(model, "", {"camera": CAMERAS}) == []
     assert model.opt.timestep == pytest.approx(0.002)
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
     np.testing.assert_allclose(model.opt.gravity, [0.0, 0.0, -9.81])
     assert model.vis.global_.offwidth >= 1920 and model.vis.global_.offheight >= 1080
 
