@@ -21,7 +21,10 @@
         <geom material="paint"/>
       </default>
       <default class="spin">
-        <joint type="hinge" axis="0 1 0" damping="0" frictionloss="0" armature="0"/>
+        <!-- Brakes are Coulomb friction (dof_frictionloss, set by the driver). A stiff, nearly
+             hard friction constraint, so a parked wheel creeps less than 0.1 mm/s. -->
+        <joint type="hinge" axis="0 1 0" damping="0" frictionloss="0" armature="0"
+               solreffriction="0.004 1" solimpfriction="0.999 0.9999 0.001"/>
       </default>
       <default class="steer">
         <joint type="hinge" axis="0 0 1" range="-45 45" damping="0" solreflimit="0.01 1"/>

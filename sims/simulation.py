@@ -242,14 +242,29 @@ class Simulation:
             sink = np.array([loads[j] / t.stiffness.vertical for j, t in enumerate(setup.tyres)])
             rear_sink = sink[2:].mean()
             front_sink = sink[:2].mean()
-            pitch = (front_sink - rear_sink) / self.wheelbase(i)
+            # Align the chassis with the ground under the axles (slopes, cross slopes).
             yaw = setup.initial_yaw
+            base, track = self.wheelbase(i), self.track(i)
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            left = np.array([-math.sin(yaw), math.cos(yaw)])
+            rear_xy = np.array([setup.initial_x, 0.0])
+            front_xy = rear_xy + base * heading
+
+            def ground(xy: np.ndarray) -> float:
+                return float(self.terrain.height(np.array(xy[0]), np.array(xy[1])))
+
+            z_rear, z_front = ground(rear_xy), ground(front_xy)
+            z_left = ground(rear_xy + 0.5 * track * left)
+            z_right = ground(rear_xy - 0.5 * track * left)
+            pitch = -math.asin(
+                max(-1.0, min(1.0, ((z_front - front_sink) - (z_rear - rear_sink)) / base))
+            )
+            roll = math.asin(max(-1.0, min(1.0, (z_left - z_right) / track)))
             q = np.zeros(4)
-            mujoco.mju_euler2Quat(q, np.array([0.0, pitch, yaw]), "xyz")
+            mujoco.mju_euler2Quat(q, np.array([yaw, pitch, roll]), "zyx")
             adr = idx.root_qposadr
-            x0 = m.qpos0[adr : adr + 3]
-            ground = self.terrain.height(np.array(setup.initial_x), np.array(x0[1] * 0.0))
-            d.qpos[adr : adr + 3] = (setup.initial_x, x0[1], float(ground) - rear_sink)
+            y0 = m.qpos0[adr + 1]
+            d.qpos[adr : adr + 3] = (rear_xy[0], y0 + rear_xy[1], z_rear - rear_sink)
             d.qpos[adr + 3 : adr + 7] = q
             v = setup.initial_speed
             dof = idx.root_dofadr

@@ -1,0 +1,407 @@
+"""Scenarios: TOML files that say which tractor drives what, where and how long.
+
+Shipped scenarios live in ``sims/scenarios/`` (read with ``importlib.resources``); a user's
+file is given by path. Any value can be overridden with ``key=value`` (dotted keys, the value
+in TOML syntax, bare words taken as strings), e.g. ``speed_kmh=30`` or
+``tyres.rear.runout_mm=3``. Every key is validated against :data:`SCHEMA`: unknown keys, wrong
+types and values out of range are errors naming the file, the key and the allowed range.
+
+Units: the file uses the units in the key names (``_kmh``, ``_mm``, ``_deg``, ``_s``, ``_m``,
+``_nm``, ``_kw``, ``_percent``) because that is how engineers state a manoeuvre; everything is
+converted to SI when the simulation is built.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from hohenheim import ParameterError, load_tyre
+from sims import terrain as terrain_mod
+from sims.driver import STEER_KINDS, DriverConfig
+from sims.errors import UserError
+from sims.simulation import Simulation, TractorSetup
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scenario key: its type, allowed range or choices, default and meaning."""
+
+    kind: type | tuple[type, ...]
+    default: Any
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    meaning: str = ""
+
+
+NUMBER = (int, float)
+
+#: Section -> key -> spec ("" is the top level).
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key(str, "scenario"),
+        "description": Key(str, ""),
+        "duration_s": Key(NUMBER, 20.0, 0.01, 3600.0, meaning="simulated time"),
+        "settle_s": Key(NUMBER, 2.0, 0.0, 600.0, meaning="time before the analysis window"),
+        "speed_kmh": Key(NUMBER, 0.0, -40.0, 80.0, meaning="initial and target speed"),
+        "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01),
+        "footprint_samples": Key(int, 9, 1, 64, meaning="terrain samples along the footprint"),
+        "record_every": Key(int, 1, 1, 1000, meaning="record every n-th step"),
+    },
+    "tyres.front": {
+        "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path"),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's phase"),
+        "right_phase_offset_deg": Key(
+            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
+        ),
+    },
+    "tyres.rear": {
+        "file": Key(str, "520-70R38"),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0),
+        "right_phase_offset_deg": Key(NUMBER, 0.0, -360.0, 360.0),
+    },
+    "driver": {
+        "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
+        "four_wheel_drive": Key(bool, False),
+        "front_lead": Key(NUMBER, 0.02, -0.1, 0.2),
+        "torque_max_nm": Key(NUMBER, 30000.0, 0.0, 2e5),
+        "power_max_kw": Key(NUMBER, 120.0, 1.0, 1000.0),
+        "speed_gain": Key(NUMBER, 20000.0, 0.0, 1e6, meaning="N m per m/s"),
+        "speed_integral_gain": Key(NUMBER, 8000.0, 0.0, 1e6, meaning="N m per m"),
+        "steer": Key(str, "none", choices=tuple(STEER_KINDS)),
+        "steer_time_s": Key(NUMBER, 1.0, 0.0, 3600.0),
+        "steer_angle_deg": Key(NUMBER, 0.0, -40.0, 40.0),
+        "steer_rate_deg_s": Key(NUMBER, 10.0, 0.0, 1000.0),
+        "steer_frequency_hz": Key(NUMBER, 0.5, 0.0, 10.0),
+        "steer_cycles": Key(NUMBER, 1.0, 0.0, 1000.0),
+        "lane_offset_m": Key(NUMBER, 3.5, -20.0, 20.0),
+        "lane_length_m": Key(NUMBER, 30.0, 1.0, 1000.0),
+        "lane_start_m": Key(NUMBER, 20.0, -1000.0, 10000.0),
+        "preview_s": Key(NUMBER, 0.8, 0.05, 10.0),
+        "brake_time_s": Key(NUMBER, -1.0, -1.0, 3600.0, meaning="-1: never"),
+        "brake_torque_nm": Key(NUMBER, 0.0, 0.0, 2e5, meaning="sum over all wheels"),
+        "brake_ramp_s": Key(NUMBER, 0.3, 0.0, 10.0),
+        "brake_front_share": Key(NUMBER, 0.4, 0.0, 1.0),
+        "parking_brake": Key(bool, False),
+        "parking_torque_nm": Key(NUMBER, 20000.0, 0.0, 2e5, meaning="per rear wheel"),
+    },
+    "terrain": {
+        "type": Key(str, "flat", choices=("flat", "bump", "iso8608", "profile")),
+        "grade_percent": Key(NUMBER, 0.0, -100.0, 100.0, meaning="rise over run, + uphill in x"),
+        "cross_grade_percent": Key(NUMBER, 0.0, -100.0, 100.0, meaning="+ rising to the left"),
+        "friction_scale": Key(NUMBER, 1.0, 0.0, 2.0),
+        "bump_position_m": Key(NUMBER, 20.0, -1000.0, 10000.0, meaning="leading edge"),
+        "bump_height_m": Key(NUMBER, 0.05, -1.0, 1.0),
+        "bump_length_m": Key(NUMBER, 0.5, 0.01, 100.0),
+        "bump_shape": Key(str, "cosine", choices=("cosine", "cleat")),
+        "road_class": Key(str, "C", choices=tuple("ABCDEFGH")),
+        "road_length_m": Key(NUMBER, 400.0, 10.0, 20000.0),
+        "road_seed": Key(int, 1, 0, 2**31 - 1),
+        "coherence": Key(NUMBER, 0.0, 0.0, 1.0, meaning="left/right track coherence"),
+        "road_dx_m": Key(NUMBER, 0.05, 0.005, 1.0),
+        "profile_file": Key(str, "", meaning="CSV with distance,left,right (m)"),
+    },
+}
+
+
+def _check(source: str, section: str, key: str, value: Any) -> Any:
+    spec = SCHEMA[section][key]
+    where = f"{source}: {section + '.' if section else ''}{key}"
+    if spec.kind is bool:
+        if not isinstance(value, bool):
+            raise UserError(f"{where} = {value!r}: must be true or false")
+        return value
+    if isinstance(value, bool) or not isinstance(value, spec.kind):
+        kind = "a number" if spec.kind == NUMBER else spec.kind.__name__
+        raise UserError(f"{where} = {value!r}: must be {kind}")
+    if spec.choices is not None and value not in spec.choices:
+        raise UserError(f"{where} = {value!r}: allowed {', '.join(spec.choices)}")
+    if spec.low is not None and not (spec.low <= value <= spec.high):
+        raise UserError(
+            f"{where} = {value!r}: out of range; allowed {spec.low:g} to {spec.high:g}"
+            + (f" ({spec.meaning})" if spec.meaning else "")
+        )
+    return float(value) if spec.kind == NUMBER else value
+
+
+def _flatten(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {s: {} for s in SCHEMA}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            subsections = {k: v for k, v in value.items() if isinstance(v, dict)}
+            if subsections and f"{key}.{next(iter(subsections))}" in SCHEMA:
+                for sub, table in subsections.items():
+                    section = f"{key}.{sub}"
+                    if section not in SCHEMA:
+                        raise UserError(f"{source}: unknown section [{section}]")
+                    out[section].update(table)
+                rest = {k: v for k, v in value.items() if not isinstance(v, dict)}
+                if rest:
+                    raise UserError(f"{source}: [{key}] has unknown key(s) {sorted(rest)}")
+                continue
+            if key not in SCHEMA:
+                raise UserError(
+                    f"{source}: unknown section [{key}]; allowed: "
+                    + ", ".join(s for s in SCHEMA if s)
+                )
+            out[key].update(value)
+        else:
+            out[""][key] = value
+    for section, values in out.items():
+        unknown = set(values) - set(SCHEMA[section])
+        if unknown:
+            where = f"[{section}]" if section else "top level"
+            raise UserError(
+                f"{source}: {where}: unknown key(s) {', '.join(sorted(unknown))}; allowed: "
+                + ", ".join(SCHEMA[section])
+            )
+    return out
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``"a.b.key=value"`` -> ``(section, key, value)``; the value is read as TOML."""
+    if "=" not in text:
+        raise UserError(f"--set {text!r}: expected KEY=VALUE, e.g. speed_kmh=30")
+    dotted, raw = (part.strip() for part in text.split("=", 1))
+    section, _, key = dotted.rpartition(".")
+    if section not in SCHEMA or key not in SCHEMA[section]:
+        allowed = [f"{s + '.' if s else ''}{k}" for s in SCHEMA for k in SCHEMA[s]]
+        raise UserError(f"--set {dotted}: unknown key; allowed: {', '.join(allowed)}")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word: a string
+    return section, key, value
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: ``values[section][key]`` with defaults filled in (file units)."""
+
+    values: dict[str, dict[str, Any]]
+    source: str
+
+    def __getitem__(self, dotted: str) -> Any:
+        section, _, key = dotted.rpartition(".")
+        return self.values[section][key]
+
+    @property
+    def name(self) -> str:
+        """The scenario's name."""
+        return str(self.values[""]["name"])
+
+    @property
+    def duration(self) -> float:
+        """Simulated time (s)."""
+        return float(self.values[""]["duration_s"])
+
+    @property
+    def settle(self) -> float:
+        """Time (s) before the analysis window starts."""
+        return float(self.values[""]["settle_s"])
+
+    @property
+    def speed(self) -> float:
+        """Initial and target speed (m/s)."""
+        return float(self.values[""]["speed_kmh"]) / 3.6
+
+    def with_overrides(self, overrides: dict[str, Any] | list[str]) -> Scenario:
+        """A copy with ``{"section.key": value}`` or ``["section.key=value", ...]`` applied."""
+        values = copy.deepcopy(self.values)
+        items = (
+            [parse_override(o) for o in overrides]
+            if isinstance(overrides, list)
+            else [(*_split(k), v) for k, v in overrides.items()]
+        )
+        for section, key, value in items:
+            if section not in SCHEMA or key not in SCHEMA[section]:
+                raise UserError(f"{self.source}: unknown key {section}.{key}")
+            values[section][key] = _check(f"{self.source} (override)", section, key, value)
+        return Scenario(values, self.source)
+
+    # ------------------------------------------------------------- building
+    def tyres(self) -> tuple:
+        """The four TyreParams (fl, fr, rl, rr) with the scenario's runout."""
+        out = []
+        for axle in ("front", "rear"):
+            v = self.values[f"tyres.{axle}"]
+            base = _load_tyre(v["file"], self.source, axle)
+            left = math.radians(v["runout_phase_deg"])
+            right = left + math.radians(v["right_phase_offset_deg"])
+            for phase in (left, right):
+                wrapped = math.atan2(math.sin(phase), math.cos(phase))
+                out.append(
+                    base.with_values(
+                        **{
+                            "geometry.runout_amplitude": v["runout_mm"] / 1000.0,
+                            "geometry.runout_phase": wrapped,
+                        }
+                    )
+                )
+        return tuple(out)
+
+    def driver(self) -> DriverConfig:
+        """The driver configuration in SI units."""
+        d = self.values["driver"]
+        profile = [(0.0, self.speed)]
+        for point in d["speed_profile_kmh"]:
+            if (
+                not isinstance(point, list)
+                or len(point) != 2
+                or not all(isinstance(p, NUMBER) for p in point)
+            ):
+                raise UserError(
+                    f"{self.source}: driver.speed_profile_kmh must be [[t_s, v_kmh], ...]"
+                )
+            if point[0] <= profile[-1][0]:
+                raise UserError(f"{self.source}: driver.speed_profile_kmh times must increase")
+            profile.append((float(point[0]), float(point[1]) / 3.6))
+        steer = d["steer"]
+        angle = math.radians(d["steer_angle_deg"])
+        rate = math.radians(d["steer_rate_deg_s"])
+        cycles = d["steer_cycles"]
+        if steer == "sine":
+            rate = d["steer_frequency_hz"]
+        if steer == "lane_change":
+            angle, rate, cycles = d["lane_offset_m"], d["lane_length_m"], d["lane_start_m"]
+        return DriverConfig(
+            speed_profile=tuple(profile),
+            speed_gain=d["speed_gain"],
+            speed_integral_gain=d["speed_integral_gain"],
+            torque_max=d["torque_max_nm"],
+            power_max=d["power_max_kw"] * 1e3,
+            four_wheel_drive=d["four_wheel_drive"],
+            front_lead=d["front_lead"],
+            steer=steer,
+            steer_time=d["steer_time_s"],
+            steer_angle=angle,
+            steer_rate=rate,
+            steer_cycles=cycles,
+            preview_time=d["preview_s"],
+            brake_time=math.inf if d["brake_time_s"] < 0 else d["brake_time_s"],
+            brake_torque=d["brake_torque_nm"],
+            brake_ramp=d["brake_ramp_s"],
+            brake_front_share=d["brake_front_share"],
+            parking_brake=d["parking_brake"],
+            parking_torque=d["parking_torque_nm"],
+        )
+
+    def terrain(self) -> terrain_mod.Terrain:
+        """The terrain in SI units."""
+        t = self.values["terrain"]
+        grade_x, grade_y = t["grade_percent"] / 100.0, t["cross_grade_percent"] / 100.0
+        friction = t["friction_scale"]
+        try:
+            if t["type"] == "flat":
+                return terrain_mod.flat(grade_x, grade_y, friction)
+            if t["type"] == "bump":
+                ground = terrain_mod.bump(
+                    t["bump_position_m"],
+                    t["bump_height_m"],
+                    t["bump_length_m"],
+                    shape=t["bump_shape"],
+                    friction_scale=friction,
+                )
+            elif t["type"] == "iso8608":
+                ground = terrain_mod.iso8608(
+                    t["road_class"],
+                    t["road_length_m"],
+                    t["road_seed"],
+                    coherence=t["coherence"],
+                    dx=t["road_dx_m"],
+                    friction_scale=friction,
+                )
+            else:
+                if not t["profile_file"]:
+                    raise UserError(f"{self.source}: terrain.profile_file is required for profile")
+                path = Path(t["profile_file"])
+                if not path.is_absolute() and not path.exists():
+                    path = Path(self.source).parent / path
+                ground = terrain_mod.profile_csv(path, friction_scale=friction)
+        except terrain_mod.TerrainError as err:
+            raise UserError(str(err)) from None
+        if grade_x or grade_y:
+            ground = terrain_mod.with_grade(ground, grade_x, grade_y)
+        return ground
+
+    def setup(self) -> TractorSetup:
+        """The tractor of this scenario."""
+        return TractorSetup(self.tyres(), self.driver(), initial_speed=self.speed)
+
+    def build(self, copies: int = 1, compiled: bool = True) -> Simulation:
+        """The simulation: ``copies`` identical tractors in one model (each its own lane)."""
+        v = self.values[""]
+        return Simulation(
+            [self.setup()] * copies,
+            self.terrain(),
+            timestep=v["timestep_s"],
+            footprint_samples=v["footprint_samples"],
+            compiled=compiled,
+        )
+
+
+def _split(dotted: str) -> tuple[str, str]:
+    section, _, key = dotted.rpartition(".")
+    return section, key
+
+
+def _load_tyre(name: str, source: str, axle: str):
+    try:
+        return load_tyre(name)
+    except ParameterError as err:
+        raise UserError(f"{source}: tyres.{axle}.file: {err}") from None
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``sims/scenarios``."""
+    folder = resources.files("sims") / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate parsed TOML and fill in defaults."""
+    flat_values = _flatten(data, source)
+    values = {
+        section: {
+            key: copy.deepcopy(spec.default)
+            if key not in flat_values[section]
+            else _check(source, section, key, flat_values[section][key])
+            for key, spec in keys.items()
+        }
+        for section, keys in SCHEMA.items()
+    }
+    return Scenario(values, source)
+
+
+def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """A shipped scenario by name (``runout``) or a user's TOML file, with overrides."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        source = str(path)
+        try:
+            text = path.read_text()
+        except OSError as err:
+            raise UserError(f"{source}: cannot read scenario ({err.strerror})") from None
+    else:
+        resource = resources.files("sims") / "scenarios" / f"{name_or_path}.toml"
+        if not resource.is_file():
+            raise UserError(
+                f"unknown scenario '{name_or_path}': not a file, and not one of the shipped "
+                f"scenarios ({', '.join(shipped_scenarios())})"
+            )
+        source = f"sims/scenarios/{name_or_path}.toml"
+        text = resource.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise UserError(f"{source}: not valid TOML ({err})") from None
+    scenario = scenario_from_dict(data, source)
+    return scenario.with_overrides(overrides) if overrides else scenario
