@@ -25,6 +25,7 @@ PROG = "tractor-sim"
 #: Command modules, in the order their commands appear in ``--help``.
 COMMAND_MODULES: list[str] = [
     "sims.rig_command",
+    "sims.run_command",
 ]
 
 

@@ -1,0 +1,131 @@
+"""``tractor-sim run SCENARIO``: drive the tractor through a scenario, headless.
+
+Writes ``DIR/timeseries.csv`` (columns of :data:`sims.coupling.COLUMNS`, SI units),
+``DIR/summary.json`` and PNG plots, shows a progress bar for long runs and prints a short
+summary. A run that turns non-finite stops with an error naming time, wheel and quantity; the
+data up to there is written first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from sims.errors import UserError
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """The scenario argument and ``--set`` overrides (shared by run, render, sweep, modes)."""
+    parser.add_argument(
+        "scenario",
+        help="a shipped scenario (runout, step-steer, lane-change, braking, rough-road, bump, "
+        "parked-slope) or a path to a scenario TOML file",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set speed_kmh=30 --set tyres.rear.runout_mm=3 "
+        "(units as in the key name: km/h, mm, deg, s, m)",
+    )
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``run`` command."""
+    parser = subparsers.add_parser(
+        "run",
+        help="drive a scenario headless; write timeseries.csv, summary.json and plots",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_scenario_arguments(parser)
+    parser.add_argument("--out", type=Path, default=None, help="output folder (out/run/<name>)")
+    parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument(
+        "--video", type=Path, default=None, help="also render an MP4 video of the run to FILE"
+    )
+    parser.set_defaults(func=run)
+
+
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the scenario and write its outputs."""
+    from sims.progress import Progress
+    from sims.scenario import load_scenario
+    from sims.simulation import SimulationError
+    from sims.summary import run_summary
+
+    overrides = list(args.overrides)
+    if args.duration_s is not None:
+        overrides.append(f"duration_s={args.duration_s}")
+    scenario = load_scenario(args.scenario, overrides)
+    out = args.out or Path("out") / "run" / scenario.name
+    out.mkdir(parents=True, exist_ok=True)
+    if args.video is not None:
+        from sims.render_command import render_scenario
+
+        render_scenario(scenario, args.video)
+    sim = scenario.build()
+    progress = Progress(f"{scenario.name}", unit="s simulated")
+    failure: SimulationError | None = None
+    try:
+        recording = sim.run(
+            scenario.duration, record_every=scenario["record_every"], progress=progress
+        )
+    except SimulationError as err:
+        failure = err
+        recording = err.recording
+    finally:
+        progress.close()
+    if recording is None or len(recording) == 0:
+        raise failure or UserError("the run recorded nothing")
+    recording.write_csv(out / "timeseries.csv")
+    columns = recording.tractor(0)
+    summary = run_summary(sim, recording, scenario.settle)
+    summary["scenario"] = scenario.name
+    summary["source"] = scenario.source
+    summary["overrides"] = overrides
+    summary["completed"] = failure is None
+    if failure is not None:
+        summary["error"] = str(failure)
+    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
+    plots = []
+    if not args.no_plots:
+        from sims.run_plots import plot_run
+
+        plots = plot_run(columns, f"{scenario.name}: {scenario['description']}", out)
+    duration, mass = summary["duration_s"], summary["mass_kg"]
+    print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
+    speed, distance = summary["final_speed_kmh"], summary["distance_m"]
+    print(f"  final speed {speed:.1f} km/h, distance {distance:.1f} m")
+    print(
+        "  seat acceleration rms x/y/z: "
+        + " / ".join(f"{summary[f'seat_{a}_rms']:.3f}" for a in ("ax", "ay", "az"))
+        + " m/s^2"
+    )
+    if "iso2631" in summary:
+        print(f"  ISO 2631-1 vector sum a_v = {summary['iso2631']['av_vector_sum']:.3f} m/s^2")
+    print(
+        "  min wheel load: "
+        + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
+    )
+    print(
+        f"  wrote {out / 'timeseries.csv'}, {out / 'summary.json'}"
+        + "".join(f", {p}" for p in plots)
+    )
+    if failure is not None:
+        raise failure
+    return 0
