@@ -16,8 +16,12 @@ Each step (design brief, section 5):
 falls back to stepping from Python with the same functions where that is unavailable.
 
 The tyre deflections (``f_x``, ``f_y``, and the last radial deflection, which sizes the
-footprint) and the drivers' integrators live in ``MjData.userdata``, so ``mj_resetData``,
-``MjData`` copies and ``mj_getState``/``mj_setState`` carry them with the physics state.
+footprint), the drivers' integrators and the brake torques last commanded live in
+``MjData.userdata``, so ``mj_resetData``, ``MjData`` copies and ``mj_getState``/``mj_setState``
+carry them with the physics state. The brakes act through ``MjModel.dof_frictionloss``, which
+``mj_step1`` reads when it builds the friction constraints, i.e. one step after the driver
+commanded them; :func:`restore_brakes` writes them from ``userdata`` into the model before
+every ``mj_step1``, so a copied or restored ``MjData`` brakes as the original did.
 
 Wheel ground frame: ``n`` = terrain normal (mean over the footprint), ``e_x = a x n`` with
 ``a`` the wheel's axle (body y axis), ``e_y = n x e_x``. Contact point ``P = hub - h*n`` with
@@ -78,8 +82,10 @@ N_WO = 15
 
 #: Tyre state per wheel in ``userdata``: f_x, f_y (m), last radial deflection (m).
 WHEEL_STATES = 3
-#: Driver state per tractor in ``userdata``: the speed-error integral (m).
-DRIVER_STATES = 1
+#: Driver state per tractor in ``userdata``: the speed-error integral (m), then the brake
+#: torques (N m) of the four spin joints (fl, fr, rl, rr) last commanded.
+DRIVER_STATES = 5
+DS_BRAKE = 1
 
 #: Recorded columns per tractor (SI: s, m, rad, m/s, rad/s, m/s^2, N m) ...
 BASE_COLUMNS = (
@@ -318,6 +324,17 @@ def drivers(
         for k in range(4):
             ctrl[lay[TL_DRIVE_ACT + k]] = cmd[2 + k]
             frictionloss[lay[TL_SPIN_DOF + k]] = cmd[6 + k]
+            driver_state[i, DS_BRAKE + k] = cmd[6 + k]
+
+
+@njit(cache=True)
+def restore_brakes(
+    frictionloss: np.ndarray, driver_state: np.ndarray, tractor_layout: np.ndarray
+) -> None:
+    """Before ``mj_step1``: the brake torques of the state (``userdata``) into the model."""
+    for i in range(tractor_layout.shape[0]):
+        for k in range(4):
+            frictionloss[tractor_layout[i, TL_SPIN_DOF + k]] = driver_state[i, DS_BRAKE + k]
 
 
 @njit(cache=True)
@@ -534,6 +551,7 @@ def advance(
     rows = 0
     for k in range(n_steps):
         t = t0 + k * dt
+        restore_brakes(frictionloss, driver_state, tractor_layout)
         call_model_data(step1, model_ptr, data_ptr)
         pre_step(
             t,

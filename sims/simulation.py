@@ -136,6 +136,9 @@ class Simulation:
         self.footprint_samples = int(footprint_samples)
         nuser = self.n_wheels * cp.WHEEL_STATES + self.n_tractors * cp.DRIVER_STATES
         self.model = build_model(self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser)
+        # MuJoCo would silently reset the data on a non-finite or huge qpos, qvel or qacc (and
+        # the run would go on from the model's initial pose); the coupling's check reports it.
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data = mujoco.MjData(self.model)
         self.indices: list[TractorIndex] = [
             tractor_index(self.model, i, self.n_tractors) for i in range(self.n_tractors)
@@ -343,6 +346,7 @@ class Simulation:
         rows = 0
         for k in range(n_steps):
             t = t0 + k * self.dt
+            cp.restore_brakes(m.dof_frictionloss, self.driver_state, self.tractor_layout)
             mujoco.mj_step1(m, d)
             cp.pre_step(
                 t,
