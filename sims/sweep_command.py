@@ -1,0 +1,218 @@
+"""``tractor-sim sweep SCENARIO --speeds-kmh 10:60:2 --out DIR``: find the critical speed.
+
+One steady run per speed (settling first, then an analysis window), over the product of any
+``--vary KEY=V1,V2`` dimensions. Writes ``DIR/sweep.csv`` (one row per point, as points finish),
+``DIR/points/*.json`` (each finished point, atomically), ``DIR/summary.json`` (the critical
+speed and peak of every measure that has one) and ``DIR/resonance.png`` (one curve per
+combination, simulated peaks marked, the speeds predicted by the modal analysis drawn).
+``--resume`` skips finished points. ``--runup`` instead drives one slow run-up through the range
+as a fast first look (``DIR/runup.csv``, ``DIR/runup.png``). Speeds in km/h.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from sims.errors import UserError
+from sims.run_command import add_scenario_arguments
+
+#: The measures drawn on the resonance plot.
+PLOTTED = ("seat_az_rms", "awz_wk", "pitch_rate_rms", "dlc_rl", "dlc_fl")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``sweep`` command."""
+    parser = subparsers.add_parser(
+        "sweep",
+        help="speed sweep for the critical velocity (resonance), batched and parallel",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_scenario_arguments(parser)
+    parser.add_argument(
+        "--speeds-kmh", default="10:60:2", help="START:STOP:STEP (inclusive) or a list, km/h"
+    )
+    parser.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="another grid dimension, e.g. --vary tyres.rear.runout_mm=0,2,5 (repeatable)",
+    )
+    parser.add_argument("--out", type=Path, default=None, help="output folder (out/sweep/<name>)")
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="local processes (default: all)"
+    )
+    parser.add_argument("--scheduler", default=None, help="Dask scheduler, tcp://HOST:PORT")
+    parser.add_argument("--batch", type=int, default=None, help="tractors per model (<= 32)")
+    parser.add_argument("--resume", action="store_true", help="skip points already finished")
+    parser.add_argument("--settle-s", type=float, default=None, help="override settle_s")
+    parser.add_argument("--window-s", type=float, default=None, help="analysis window, s")
+    parser.add_argument(
+        "--no-modes", action="store_true", help="skip the modal prediction on the plot"
+    )
+    parser.add_argument(
+        "--runup", action="store_true", help="one slow run-up through the speed range instead"
+    )
+    parser.add_argument("--runup-duration-s", type=float, default=120.0, help="run-up duration, s")
+    parser.set_defaults(func=run)
+
+
+def _base_overrides(args: argparse.Namespace, scenario: Any) -> list[str]:
+    overrides = list(args.overrides)
+    settle = args.settle_s if args.settle_s is not None else scenario.settle
+    if args.settle_s is not None:
+        overrides.append(f"settle_s={args.settle_s}")
+    if args.window_s is not None:
+        if args.window_s <= 1.0:
+            raise UserError(f"--window-s = {args.window_s:g}: must be > 1 s")
+        overrides.append(f"duration_s={settle + args.window_s}")
+    return overrides
+
+
+def modal_predictions(scenario: Any, speed: float) -> dict[str, Any] | None:
+    """Critical speeds (km/h) predicted by the modal analysis, or None if it fails."""
+    try:
+        from sims.modes import modal_analysis
+    except ImportError:
+        return None
+    try:
+        modes = modal_analysis(scenario, speed)
+    except Exception as err:  # noqa: BLE001 - the prediction is an aid; report and go on
+        print(f"  (modal prediction skipped: {err})")
+        return None
+    return getattr(modes, "critical_speeds_kmh", None)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep (or the run-up) and write its outputs."""
+    from sims.progress import Progress
+    from sims.scenario import load_scenario
+    from sims.sweep import critical_speeds, grid, parse_speeds, parse_vary, run_sweep
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    if args.jobs < 1:
+        raise UserError(f"--jobs = {args.jobs}: must be >= 1")
+    if args.batch is not None and not 1 <= args.batch <= 32:
+        raise UserError(f"--batch = {args.batch}: allowed 1 to 32")
+    speeds = parse_speeds(args.speeds_kmh)
+    varies = [parse_vary(v) for v in args.vary]
+    overrides = _base_overrides(args, scenario)
+    scenario = load_scenario(args.scenario, overrides)
+    out = args.out or Path("out") / "sweep" / scenario.name
+    if args.runup:
+        return _runup(scenario, speeds, args.runup_duration_s, out)
+    points = grid(speeds, varies)
+    progress = Progress(f"sweep {scenario.name}", unit="points", delay=0.0)
+    try:
+        result = run_sweep(
+            args.scenario,
+            overrides,
+            points,
+            out,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            batch=args.batch,
+            resume=args.resume,
+            progress=progress,
+        )
+    finally:
+        progress.close()
+    peaks = critical_speeds(result)
+    mid_speed = sorted(speeds)[len(speeds) // 2] / 3.6
+    predicted = None if args.no_modes else modal_predictions(scenario, mid_speed)
+    failed = [r for r in result.results.values() if r.get("status") != "ok"]
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "overrides": overrides,
+        "points": len(points),
+        "failed_points": [{"key": r["key"], "error": r.get("error", "")} for r in failed],
+        "varied": result.varied,
+        "predicted_critical_speeds_kmh": predicted,
+    }
+    if len(peaks) == 1:
+        summary["critical_speed_kmh"] = {
+            m: p["critical_speed_kmh"] for m, p in peaks[0]["peaks"].items()
+        }
+        summary["peaks"] = peaks[0]["peaks"]
+    else:
+        summary["combinations"] = peaks
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    from sims.sweep_plots import plot_resonance
+
+    plot = plot_resonance(result, peaks, predicted, out / "resonance.png", scenario.name)
+    print(f"sweep {scenario.name}: {len(points)} points ({len(failed)} failed) -> {out}")
+    for entry in peaks:
+        label = ", ".join(f"{k}={v}" for k, v in entry["values"].items()) or "all"
+        for measure in ("seat_az_rms", "dlc_rl", "dlc_fl"):
+            if measure in entry["peaks"]:
+                p = entry["peaks"][measure]
+                print(
+                    f"  [{label}] {measure}: critical speed {p['critical_speed_kmh']:.1f} km/h, "
+                    f"peak {p['peak']:.3g}"
+                )
+    if predicted:
+        for axle, modes in predicted.items():
+            text = ", ".join(f"{name} {v:.1f} km/h" for name, v in modes.items())
+            print(f"  modal prediction, runout on the {axle} tyres: {text}")
+    print(f"  wrote {out / 'sweep.csv'}, {out / 'summary.json'}, {plot}")
+    return 0 if not failed else 1
+
+
+def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> int:
+    """One slow acceleration through the range; windowed RMS against speed."""
+    import numpy as np
+
+    from sims.progress import Progress
+    from sims.sweep import point_metrics, refine_peak, write_atomic
+
+    if duration < 10:
+        raise UserError(f"--runup-duration-s = {duration:g}: must be >= 10 s")
+    low, high = min(speeds), max(speeds)
+    settle = scenario.settle
+    run_scenario = scenario.with_overrides(
+        {
+            "speed_kmh": low,
+            "duration_s": settle + duration,
+            "driver.speed_profile_kmh": [[settle, low], [settle + duration, high]],
+        }
+    )
+    sim = run_scenario.build()
+    progress = Progress(f"run-up {scenario.name}", unit="s simulated")
+    try:
+        recording = sim.run(run_scenario.duration, progress=progress)
+    finally:
+        progress.close()
+    columns = recording.tractor(0)
+    static = sim.static_wheel_loads()
+    window = 2.0
+    rows = []
+    t = columns["t"]
+    for start in np.arange(settle, t[-1] - window, window / 2):
+        mask = (t >= start) & (t < start + window)
+        part = {k: v[mask] for k, v in columns.items()}
+        metrics = point_metrics(part, static, start)
+        rows.append({"speed_kmh": float(part["speed"].mean() * 3.6), **metrics})
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(rows[0])
+    text = ",".join(keys) + "\n" + "\n".join(",".join(f"{r[k]:.9g}" for k in keys) for r in rows)
+    write_atomic(out / "runup.csv", text + "\n")
+    speeds_arr = np.array([r["speed_kmh"] for r in rows])
+    summary = {}
+    for measure in ("seat_az_rms", "dlc_rl", "dlc_fl", "pitch_rate_rms"):
+        peak = refine_peak(speeds_arr, np.array([r[measure] for r in rows]))
+        if peak:
+            summary[measure] = {"critical_speed_kmh": peak[0], "peak": peak[1]}
+    (out / "runup.json").write_text(json.dumps({"peaks": summary}, indent=2) + "\n")
+    from sims.sweep_plots import plot_runup
+
+    plot = plot_runup(rows, summary, out / "runup.png", scenario.name)
+    for measure, p in summary.items():
+        print(f"  run-up {measure}: peak {p['peak']:.3g} at {p['critical_speed_kmh']:.1f} km/h")
+    print(f"  wrote {out / 'runup.csv'}, {out / 'runup.json'}, {plot}")
+    return 0 if math.isfinite(len(rows)) else 1
