@@ -16,6 +16,8 @@ from collections.abc import Sequence
 #: Benchmark section modules, run in this order.
 SECTIONS: list[str] = [
     "bench.kernel_bench",
+    "bench.tractor_bench",
+    "bench.batch_bench",
 ]
 
 

@@ -23,6 +23,10 @@ carry them with the physics state. The brakes act through ``MjModel.dof_friction
 commanded them; :func:`restore_brakes` writes them from ``userdata`` into the model before
 every ``mj_step1``, so a copied or restored ``MjData`` brakes as the original did.
 
+Terrain: ``n_samples`` terrain points along the footprint give the effective ground
+(:func:`sims.terrain.footprint_ground`); ``n_samples = 0`` means the terrain is a plane and is
+evaluated directly.
+
 Wheel ground frame: ``n`` = terrain normal (mean over the footprint), ``e_x = a x n`` with
 ``a`` the wheel's axle (body y axis), ``e_y = n x e_x``. Contact point ``P = hub - h*n`` with
 ``h`` the hub's height above the effective ground along ``n``.
@@ -198,9 +202,14 @@ def tyre_forces(
         r0 = p[tk.P_UNLOADED_RADIUS]
         half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
         half = min(max(half, 0.01), r0)
-        zg, nx, ny, nz = footprint_ground(
-            header, heights, hx, hy - lane_y[w], fwd_x, fwd_y, half, n_samples
-        )
+        if n_samples > 0:
+            zg, nx, ny, nz = footprint_ground(
+                header, heights, hx, hy - lane_y[w], fwd_x, fwd_y, half, n_samples
+            )
+        else:  # a plane (no grid): its height and constant normal
+            zg = header[0] * hx + header[1] * (hy - lane_y[w])
+            inv = 1.0 / math.sqrt(1.0 + header[0] * header[0] + header[1] * header[1])
+            nx, ny, nz = -header[0] * inv, -header[1] * inv, inv
         # Wheel ground frame.
         ex, ey, ez = _cross(ax, ay, az, nx, ny, nz)
         norm = math.sqrt(ex * ex + ey * ey + ez * ez)

@@ -194,8 +194,8 @@ class Simulation:
         self.lane_y = np.repeat(self.lane_y_tractor, 4)
         self.header, self.heights = self.terrain.packed()
         self.heights = np.ascontiguousarray(self.heights, dtype=np.float64)
-        if not np.any(self.heights):  # a plane: the footprint mean is the centre value
-            self.footprint_samples = 1
+        if not np.any(self.heights):  # a plane: evaluated directly, no footprint sampling
+            self.footprint_samples = 0
         self.tyre_out = np.zeros((self.n_wheels, 9))
         self.wheel_out = np.zeros((self.n_wheels, cp.N_WO))
         self.commands = np.zeros((self.n_tractors, 10))
