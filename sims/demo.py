@@ -156,9 +156,32 @@ def rig_paper_manoeuvres(out_root: Path) -> None:
     print(f"  -> {figure6}")
 
 
+# --- the tractor: a runout run and the speed sweep for the critical velocity ----------------
+
+
+def _cli(argv: list[str]) -> None:
+    from sims.cli import main as cli_main
+
+    code = cli_main(argv)
+    if code != 0:
+        raise UserError(f"tractor-sim {' '.join(argv)} exited with {code}")
+
+
+def tractor_runout(out_root: Path) -> None:
+    """The ``runout`` scenario: 40 km/h with 5 mm rear runout, near the critical speed."""
+    _cli(["run", "runout", "--out", str(out_root / "runout")])
+
+
+def runout_sweep(out_root: Path) -> None:
+    """The ``runout`` sweep 10..60 km/h: simulated critical speed beside the modal one."""
+    _cli(["sweep", "runout", "--speeds-kmh", "10:60:2", "--out", str(out_root / "sweep")])
+
+
 #: The demo's steps, run in order.
 STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
+    Step("runout", "the tractor at 40 km/h with 5 mm rear runout", tractor_runout),
+    Step("sweep", "speed sweep for the critical velocity (runout)", runout_sweep),
 ]
 
 

@@ -9,7 +9,8 @@ from typing import TextIO
 
 class Progress:
     """Call with (done, total); draws a bar once the job has taken ``delay`` seconds of wall
-    time, with the estimated time left. ``close()`` ends the line."""
+    time, with the estimated time left. ``close()`` ends the line. Draws only on a terminal
+    (logs and pipes stay clean)."""
 
     def __init__(
         self, label: str, unit: str = "s", delay: float = 1.0, stream: TextIO | None = None
@@ -20,10 +21,11 @@ class Progress:
         self.stream = stream or sys.stderr
         self.start = time.perf_counter()
         self.drawn = False
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, done: float, total: float) -> None:
         elapsed = time.perf_counter() - self.start
-        if elapsed < self.delay or total <= 0:
+        if not self.enabled or elapsed < self.delay or total <= 0:
             return
         fraction = min(max(done / total, 0.0), 1.0)
         left = elapsed * (1.0 - fraction) / fraction if fraction > 0 else float("nan")
