@@ -26,6 +26,7 @@ PROG = "tractor-sim"
 COMMAND_MODULES: list[str] = [
     "sims.rig_command",
     "sims.run_command",
+    "sims.modes_command",
     "sims.sweep_command",
 ]
 

@@ -1,0 +1,57 @@
+"""``tractor-sim modes [SCENARIO]``: modal analysis of the tractor on its tyres.
+
+Settles a steady straight run at the scenario's speed (or ``--speed-kmh``) on level ground
+without runout, linearises one coupled physics step (MuJoCo step plus tyre forces, tyre
+deflection states and driver) by central finite differences, and reports every oscillatory
+mode's natural frequency (Hz), damping ratio and shape (bounce, pitch, roll, ...) in
+``DIR/modes.json`` and as a table, with the critical speeds for runout on the front and on the
+rear tyres, ``v = 2*pi*r_dyn*f`` (km/h), of the bounce and pitch modes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from sims.run_command import add_scenario_arguments
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``modes`` command."""
+    parser = subparsers.add_parser(
+        "modes",
+        help="modal analysis: frequencies, damping and shapes; critical runout speeds",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_scenario_arguments(parser)
+    for action in parser._actions:
+        if action.dest == "scenario":
+            action.nargs = "?"
+            action.default = "runout"
+            action.help += " (default: runout)"
+    parser.add_argument("--out", type=Path, default=None, help="output folder (out/modes/<name>)")
+    parser.add_argument(
+        "--speed-kmh", type=float, default=None, help="speed of the straight run (scenario's)"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the modal analysis and write ``modes.json``."""
+    from sims.modes import modal_analysis
+    from sims.scenario import load_scenario
+
+    overrides = list(args.overrides)
+    if args.speed_kmh is not None:  # validated like the scenario key
+        overrides.append(f"speed_kmh={args.speed_kmh}")
+    scenario = load_scenario(args.scenario, overrides)
+    modes = modal_analysis(scenario)
+    out = args.out or Path("out") / "modes" / scenario.name
+    out.mkdir(parents=True, exist_ok=True)
+    content = {"scenario": scenario.name, "source": scenario.source, **modes.to_json()}
+    (out / "modes.json").write_text(json.dumps(content, indent=2) + "\n")
+    print(f"{scenario.name}: {modes.table()}")
+    print(f"wrote {out / 'modes.json'} ({modes.seconds:.1f} s)")
+    return 0

@@ -1,0 +1,165 @@
+"""Modal analysis (sims.modes): bounce/pitch against the 2-DOF oracle, critical speeds, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hohenheim import load_tyre
+from sims import modes as md
+from sims.cli import main
+from sims.scenario import load_scenario
+from sims.simulation import FRONT_TYRE, REAR_TYRE, Simulation, TractorSetup
+
+SPEED = 40.0 / 3.6  # m/s
+
+
+def _undamped_setup() -> TractorSetup:
+    """The standard tractor at 40 km/h with the tyres' vertical damping set to 0."""
+    front = load_tyre(FRONT_TYRE).with_values(**{"damping.vertical": 0.0})
+    rear = load_tyre(REAR_TYRE).with_values(**{"damping.vertical": 0.0})
+    standard = TractorSetup.standard(SPEED)
+    return TractorSetup((front, front, rear, rear), standard.driver, initial_speed=SPEED)
+
+
+def _two_dof(sim: Simulation) -> tuple[float, float, float, float, float, float]:
+    """The 2-DOF bounce-pitch oracle from the compiled model: mass (kg), pitch inertia of the
+    whole vehicle about its COM (kg m^2), COM to front and rear axle a, b (m), and the two
+    undamped frequencies (Hz, lower first) for tyre rates k = 2*c_z per axle."""
+    m, d = sim.model, sim.data
+    mujoco.mj_forward(m, d)
+    idx = sim.indices[0]
+    bodies = [b for b in range(m.nbody) if m.body_rootid[b] == idx.chassis_body]
+    mass = float(sum(m.body_mass[b] for b in bodies))
+    com = sum(m.body_mass[b] * d.xipos[b] for b in bodies) / mass
+    inertia = np.zeros((3, 3))
+    for b in bodies:
+        rot = d.ximat[b].reshape(3, 3)
+        r = d.xipos[b] - com
+        inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
+        inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    iyy = float(inertia[1, 1])
+    a = float(d.xpos[idx.body_ids[:2], 0].mean() - com[0])  # COM to front axle
+    b = float(com[0] - d.xpos[idx.body_ids[2:], 0].mean())  # COM to rear axle
+    kf = 2.0 * sim.setups[0].tyres[0].stiffness.vertical
+    kr = 2.0 * sim.setups[0].tyres[2].stiffness.vertical
+    mass_matrix = np.diag([mass, iyy])
+    stiffness = np.array([[kf + kr, kf * a - kr * b], [kf * a - kr * b, kf * a**2 + kr * b**2]])
+    omega2 = np.linalg.eigvals(np.linalg.solve(mass_matrix, stiffness)).real
+    f1, f2 = np.sort(np.sqrt(omega2)) / (2.0 * math.pi)
+    return mass, iyy, a, b, float(f1), float(f2)
+
+
+@pytest.fixture(scope="module")
+def undamped() -> tuple[Simulation, md.Modes]:
+    sim = Simulation([_undamped_setup()])
+    return sim, md.modal_analysis(sim, SPEED)
+
+
+@pytest.fixture(scope="module")
+def runout_modes() -> md.Modes:
+    return md.modal_analysis(load_scenario("runout"), SPEED)
+
+
+def test_bounce_and_pitch_match_two_dof_oracle(undamped: tuple[Simulation, md.Modes]) -> None:
+    sim, modes = undamped
+    mass, iyy, a, b, f_bounce, f_pitch = _two_dof(sim)
+    assert mass == pytest.approx(7500.0, rel=1e-6)
+    assert a + b == pytest.approx(sim.wheelbase(), rel=1e-3)
+    # kf*a - kr*b is small: the lower mode is bounce, the upper pitch.
+    assert modes.frequency("bounce") == pytest.approx(f_bounce, rel=0.02)
+    assert modes.frequency("pitch") == pytest.approx(f_pitch, rel=0.02)
+    # Without vertical tyre damping, bounce is nearly undamped (pitch keeps some damping from
+    # the longitudinal tyre forces, the hubs moving fore and aft as the chassis pitches).
+    assert 0.0 < modes.damping("bounce") < 0.01
+    assert 0.0 < modes.damping("pitch") < 0.15
+
+
+def test_damping_ratios_small_positive_and_all_modes_stable(runout_modes: md.Modes) -> None:
+    assert 0.02 < runout_modes.damping("bounce") < 0.15
+    assert 0.02 < runout_modes.damping("pitch") < 0.3
+    assert all(z > 0.0 for z in runout_modes.damping_ratios)
+    assert all(o["time_constant_s"] > 0.0 for o in runout_modes.overdamped)
+    assert {"roll", "front axle roll"} <= set(runout_modes.names)
+
+
+def test_bounce_and_pitch_shapes(runout_modes: md.Modes) -> None:
+    bounce = runout_modes.shapes[runout_modes.names.index("bounce")]
+    pitch = runout_modes.shapes[runout_modes.names.index("pitch")]
+    assert bounce["bounce"] > 0.8
+    assert pitch["pitch"] > max(v for g, v in pitch.items() if g != "pitch")
+
+
+def test_critical_speeds(runout_modes: md.Modes) -> None:
+    r_rear = load_tyre(REAR_TYRE).geometry.rolling_radius
+    r_front = load_tyre(FRONT_TYRE).geometry.rolling_radius
+    crit = runout_modes.critical_speeds_kmh
+    for mode in ("bounce", "pitch"):
+        f = runout_modes.frequency(mode)
+        assert crit["rear"][mode] == pytest.approx(2 * math.pi * r_rear * f * 3.6, rel=1e-12)
+        assert crit["front"][mode] == pytest.approx(2 * math.pi * r_front * f * 3.6, rel=1e-12)
+    # Runout on the rear tyres excites the mode it moves the rear axle most in (bounce here).
+    assert runout_modes.excited["rear"] in ("bounce", "pitch")
+    mode = runout_modes.excited["rear"]
+    expected = 2 * math.pi * r_rear * runout_modes.frequency(mode) * 3.6
+    assert crit["rear"][mode] == pytest.approx(expected)
+    assert 30.0 < crit["rear"]["bounce"] < 55.0  # the runout scenario sits near it
+
+
+def test_scenario_and_simulation_give_the_same_modes(runout_modes: md.Modes) -> None:
+    from_sim = md.modal_analysis(Simulation([TractorSetup.standard(SPEED)]))
+    assert from_sim.speed_kmh == pytest.approx(40.0)
+    for mode in ("bounce", "pitch"):
+        assert from_sim.frequency(mode) == pytest.approx(runout_modes.frequency(mode), rel=1e-3)
+
+
+def test_linearisation_is_about_a_steady_state_and_fast() -> None:
+    model = md.linearise(load_scenario("runout"))
+    assert model.A.shape == (len(model.coordinates),) * 2
+    assert model.speed == pytest.approx(SPEED)
+    assert model.nominal[model.coordinates.index("u")] == pytest.approx(SPEED, rel=1e-3)
+    # The runout input moves the rear axle up: B has a positive vertical velocity entry.
+    assert model.B["rear"][model.coordinates.index("w")] > 0.0
+    modes = md.modal_analysis(model)
+    assert modes.seconds < 20.0
+
+
+def test_mjd_transition_fd_misses_the_tyre_forces() -> None:
+    """mjd_transitionFD differentiates mj_step alone: the tyre forces stay frozen in
+    xfrc_applied, so it finds no bounce/pitch mode at all (the coupled linearisation does)."""
+    sim = Simulation([TractorSetup.standard(SPEED)])
+    md.settle(sim)
+    m, d = sim.model, sim.data
+    n = 2 * m.nv + m.na
+    A = np.zeros((n, n))
+    mujoco.mjd_transitionFD(m, d, 1e-6, True, A, None, None, None)
+    s, _ = md.continuous_eigenvalues(A, sim.dt)
+    oscillatory = np.abs(s[np.abs(s.imag) > 1e-6]) / (2 * math.pi)
+    assert not np.any((oscillatory > 1.0) & (oscillatory < 5.0))
+
+
+def test_cli_writes_modes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "modes"
+    code = main(
+        ["modes", "--out", str(out), "--set", "tyres.rear.runout_mm=3", "--speed-kmh", "30"]
+    )
+    assert code == 0
+    data = json.loads((out / "modes.json").read_text())
+    for key in ("frequencies_hz", "damping_ratios", "names", "shapes", "speed_kmh"):
+        assert key in data
+    assert data["speed_kmh"] == pytest.approx(30.0)
+    assert len(data["frequencies_hz"]) == len(data["names"]) == len(data["damping_ratios"])
+    assert set(data["critical_speeds_kmh"]) == {"front", "rear"}
+    assert set(data["critical_speeds_kmh"]["rear"]) == {"bounce", "pitch"}
+    printed = capsys.readouterr().out
+    assert "bounce" in printed and "critical speeds" in printed
+
+
+def test_cli_bad_speed_is_an_error_without_traceback(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["modes", "--speed-kmh", "500", "--out", "/nonexistent/x"]) == 2
+    assert "speed_kmh" in capsys.readouterr().err
