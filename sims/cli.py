@@ -28,6 +28,7 @@ COMMAND_MODULES: list[str] = [
     "sims.run_command",
     "sims.modes_command",
     "sims.sweep_command",
+    "sims.render_command",
 ]
 
 

@@ -63,6 +63,10 @@ def _json_ready(value: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
+    if args.video is not None:  # choose the GL backend before MuJoCo is imported
+        from sims.render import gl_backend
+
+        gl_backend()
     from sims.progress import Progress
     from sims.scenario import load_scenario
     from sims.simulation import SimulationError

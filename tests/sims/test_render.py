@@ -1,0 +1,183 @@
+"""Offscreen rendering: tiny videos (160x120, 10 fps, 1 s) of the runout scenario."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sims.errors import UserError
+
+W, H, FPS, DURATION = 160, 120, 10.0, 1.0
+
+
+def _renderable() -> bool:
+    from sims import render
+
+    try:
+        render.gl_backend()
+    except UserError:
+        return False
+    return True
+
+
+pytestmark = pytest.mark.skipif(not _renderable(), reason="no headless OpenGL (EGL or OSMesa)")
+
+
+def _scenario(**overrides: object):
+    from sims.scenario import load_scenario
+
+    values = {"duration_s": DURATION, **overrides}
+    return load_scenario("runout", [f"{k}={v}" for k, v in values.items()])
+
+
+def _frames(scenario, camera: str = "chase", region=None, **options) -> np.ndarray:
+    from sims.render import RenderOptions, TractorRenderer, drive_region, frames
+    from sims.render_command import drive_extent
+
+    opts = RenderOptions(**{"width": W, "height": H, "fps": FPS, "camera": camera, **options})
+    region = region or drive_region(drive_extent(scenario, scenario.duration))
+    with TractorRenderer(scenario.build(), *region, opts) as renderer:
+        return np.stack(list(frames(renderer, scenario.duration)))
+
+
+@pytest.fixture(scope="module")
+def chase() -> np.ndarray:
+    return _frames(_scenario())
+
+
+def test_mp4_is_readable_with_fps_times_duration_frames(tmp_path: Path, capsys) -> None:
+    import imageio.v3 as iio
+
+    from sims.cli import main
+
+    out = tmp_path / "v.mp4"
+    still = tmp_path / "still.png"
+    code = main(
+        ["render", "runout", "--out", str(out), "--width", str(W), "--height", str(H)]
+        + ["--fps", str(FPS), "--duration-s", str(DURATION), "--still", str(still)]
+        + ["--still-at-s", "0.5"]
+    )
+    assert code == 0
+    assert out.read_bytes()[4:8] == b"ftyp"
+    video = iio.imread(out, index=None)
+    assert video.shape == (int(FPS * DURATION), H, W, 3)
+    image = iio.imread(still)
+    assert image.shape == (H, W, 3)
+    assert "10 frames" in capsys.readouterr().out
+
+
+def test_gif_option(tmp_path: Path) -> None:
+    import imageio.v3 as iio
+
+    from sims.render import RenderOptions
+    from sims.render_command import render_scenario
+
+    out = tmp_path / "v.gif"
+    render_scenario(_scenario(duration_s=0.5), out, RenderOptions(W, H, fps=FPS), progress=False)
+    assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    assert iio.imread(out, index=None).shape[0] == 5
+
+
+def test_successive_frames_differ_while_moving(chase: np.ndarray) -> None:
+    diffs = [np.abs(a.astype(int) - b).mean() for a, b in zip(chase[:-1], chase[1:], strict=True)]
+    assert min(diffs) > 0.5, diffs
+
+
+def test_renders_are_deterministic(chase: np.ndarray) -> None:
+    again = _frames(_scenario())
+    assert np.array_equal(chase, again)
+
+
+def test_tractor_stays_centred_over_100_m() -> None:
+    """The chase camera follows: the tractor's green paint stays near the image centre over
+    a 100 m run (9.5 s at 40 km/h); the next test shows the ground alone has no such paint."""
+    scenario = _scenario(duration_s=9.5)
+    video = _frames(scenario, fps=2.0, overlay=False, arrows=False)
+    assert video.shape[0] == 19
+
+    def paint(frame: np.ndarray) -> np.ndarray:
+        r, g, b = (frame[..., i].astype(int) for i in range(3))
+        return (g > 80) & (g > r + 40) & (g > b + 40)
+
+    centre = (slice(H // 5, 4 * H // 5), slice(W // 5, 4 * W // 5))
+    for frame in video:
+        mask = paint(frame)
+        assert mask[centre].sum() > 30
+        ys, xs = np.nonzero(mask)
+        assert abs(xs.mean() - W / 2) < W / 5 and abs(ys.mean() - H / 2) < H / 4
+
+
+def test_the_ground_alone_has_no_paint() -> None:
+    """Negative control for the centring check: without the tractor's geoms, no paint."""
+    from sims.render import RenderOptions, TractorRenderer, drive_region
+    from sims.render_command import drive_extent
+
+    scenario = _scenario()
+    region = drive_region(drive_extent(scenario, scenario.duration))
+    opts = RenderOptions(W, H, fps=FPS, overlay=False, arrows=False)
+    with TractorRenderer(scenario.build(), *region, opts) as renderer:
+        with_tractor = renderer.render()
+        renderer.option.geomgroup[2] = 0  # the tractor's geoms are group 2
+        without = renderer.render()
+    g = [f[..., 1].astype(int) - np.maximum(f[..., 0], f[..., 2]) for f in (with_tractor, without)]
+    assert (g[0] > 40).sum() > 100
+    assert (g[1] > 40).sum() == 0
+
+
+def test_other_cameras_and_slow_motion() -> None:
+    scenario = _scenario(duration_s=0.3)
+    for camera in ("side", "front", "wheel"):
+        video = _frames(scenario, camera=camera, slow_motion=2.0)
+        assert video.shape == (6, H, W, 3)
+        assert video.std() > 5
+
+
+def test_terrain_is_the_tyres_terrain() -> None:
+    """Heightfield tiles sample the simulation's own terrain (a bump shows; flat has none)."""
+    from sims.render import render_model
+
+    bump = _scenario(**{"terrain.type": "bump", "terrain.bump_height_m": 0.1}).terrain()
+    model, tiles = render_model(bump, (-10.0, 40.0), (-8.0, 8.0), W, H)
+    assert len(tiles.centres) >= 1
+    hid = model.geom_dataid[tiles.geom_ids[0, 0]]
+    top = model.geom_pos[tiles.geom_ids[0, 0], 2] + model.hfield_size[hid, 2]
+    assert top == pytest.approx(0.1, abs=1e-3)
+    flat_model, flat_tiles = render_model(_scenario().terrain(), (-10.0, 40.0), (-8, 8), W, H)
+    assert len(flat_tiles.centres) == 0 and flat_model.nhfield == 0
+
+
+def test_no_usable_gl_is_a_clear_error_without_traceback(tmp_path: Path) -> None:
+    env = dict(os.environ, MUJOCO_GL="no-such-backend")
+    done = subprocess.run(
+        [sys.executable, "-m", "sims.cli", "render", "runout", "--out", str(tmp_path / "x.mp4")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 2
+    assert "libegl1" in done.stderr and "libosmesa6" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_every_backend_failing_names_the_packages(monkeypatch: pytest.MonkeyPatch) -> None:
+    from sims import render
+
+    monkeypatch.setattr(render, "_backend", None)
+    monkeypatch.setattr(render, "probe_backend", lambda b, timeout=0: f"{b}: missing")
+    with pytest.raises(UserError, match="libegl1 libgl1 libegl-mesa0.*libosmesa6"):
+        render.gl_backend(("egl", "osmesa"))
+
+
+def test_bad_options_are_user_errors() -> None:
+    from sims.render import RenderOptions
+
+    with pytest.raises(UserError, match="even"):
+        RenderOptions(width=161).check()
+    with pytest.raises(UserError, match="camera"):
+        RenderOptions(camera="drone").check()
