@@ -1,0 +1,134 @@
+"""``tractor-sim run``: outputs, reproducibility, failures and error exits."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sims.cli import main
+from sims.vehicle_model import WHEELS
+
+REQUIRED = [
+    "t", "x", "y", "z", "roll", "pitch", "yaw", "speed", "yaw_rate",
+    "seat_ax", "seat_ay", "seat_az", "Fx_rl", "Fy_fl", "Fz_rr", "slip_rl", "slip_angle_fl",
+]  # fmt: skip
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def runout_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("runout")
+    assert main(["run", "runout", "--duration-s", "3", "--out", str(out)]) == 0
+    return out
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open() as f:
+        header = next(csv.reader(f))
+    return header, np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+def test_run_writes_timeseries_summary_and_plots(runout_run: Path) -> None:
+    header, data = _read_csv(runout_run / "timeseries.csv")
+    for column in REQUIRED + [f"omega_{w}" for w in WHEELS]:
+        assert column in header, column
+    for q in ("Fx", "Fy", "Fz", "slip", "slip_angle", "omega"):
+        for w in WHEELS:
+            assert f"{q}_{w}" in header
+    col = {name: data[:, k] for k, name in enumerate(header)}
+    assert col["t"][-1] == pytest.approx(3.0)
+    assert np.all(np.isfinite(data))
+    assert np.mean(col["speed"]) == pytest.approx(40 / 3.6, rel=0.02)
+    # omega is the absolute spin rate: rolling at r_dyn.
+    assert np.mean(col["omega_rl"]) == pytest.approx(40 / 3.6 / 0.80, rel=0.02)
+
+    summary = json.loads((runout_run / "summary.json").read_text())
+    assert summary["mass_kg"] == pytest.approx(7500, rel=0.02)
+    loads = summary["static_wheel_load_n"]
+    assert set(loads) == set(WHEELS)
+    assert sum(loads.values()) == pytest.approx(summary["mass_kg"] * 9.81, rel=1e-3)
+    window = col["t"] >= summary["analysis_from_s"]
+    if window.sum() < 2:  # settle_s (5 s) beyond a 3 s run: the summary uses the whole run
+        window[:] = True
+    for axis in ("ax", "ay", "az"):
+        values = col[f"seat_{axis}"][window]
+        rms = np.sqrt(np.mean((values - values.mean()) ** 2))
+        assert summary[f"seat_{axis}_rms"] == pytest.approx(rms, rel=1e-3, abs=1e-6)
+        assert summary[f"seat_{axis}_peak"] == pytest.approx(np.abs(values).max(), rel=1e-3)
+    assert summary["completed"] is True
+    for png in ("run.png", "tyres.png"):
+        path = runout_run / png
+        assert path.stat().st_size > 1000
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_two_identical_runs_give_identical_files(runout_run: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again"
+    assert main(["run", "runout", "--duration-s", "3", "--out", str(again)]) == 0
+    for name in ("timeseries.csv", "summary.json"):
+        assert (again / name).read_bytes() == (runout_run / name).read_bytes()
+
+
+def test_a_run_that_blows_up_keeps_its_data_and_names_time_wheel_quantity(
+    tmp_path: Path, capsys
+) -> None:
+    tyre = Path(__file__).parents[2] / "hohenheim" / "tyres" / "520-70R38.toml"
+    text = tyre.read_text().replace("vertical = 450e3", "vertical = 1e8")
+    assert "vertical = 1e8" in text
+    stiff = tmp_path / "stiff.toml"
+    stiff.write_text(text)
+    scenario = tmp_path / "stiff-scenario.toml"
+    scenario.write_text(
+        f'name = "stiff"\nduration_s = 2\ntimestep_s = 0.01\n[tyres.rear]\nfile = "{stiff}"\n'
+    )
+    out = tmp_path / "out"
+    code = main(["run", str(scenario), "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "Traceback" not in err
+    assert "wheel r" in err and "F_z" in err and "t = " in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] is False
+    assert "F_z" in summary["error"]
+    _, data = _read_csv(out / "timeseries.csv")
+    data = np.atleast_2d(data)
+    assert 1 <= len(data) < 200
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["run", "no-such-scenario"], ["no-such-scenario", "runout"]),
+        (["run", "runout", "--set", "bogus=1"], ["bogus", "unknown key"]),
+        (["run", "runout", "--set", "speed_kmh=999"], ["speed_kmh", "-40", "80"]),
+        (["run", "runout", "--set", "speed_kmh=fast"], ["speed_kmh", "number"]),
+        (["run", "runout", "--set", "speed_kmh"], ["KEY=VALUE"]),
+        (["run", "BAD"], ["BAD.toml", "bogus"]),
+    ],
+    ids=["unknown-scenario", "unknown-key", "range", "type", "syntax", "bad-file"],
+)
+def test_run_errors_exit_2_without_traceback(tmp_path: Path, args, words) -> None:
+    (tmp_path / "BAD.toml").write_text("bogus = 3\n")
+    args = [str(tmp_path / "BAD.toml") if a == "BAD" else a for a in args]
+    done = subprocess.run(
+        [sys.executable, "-m", "sims", *args, "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    assert done.stderr.startswith("tractor-sim: error:")
+    for word in words:
+        assert word in done.stderr
