@@ -174,6 +174,23 @@
     </body>
   </worldbody>
 
+  <!-- Switchable four-wheel drive: the driveline couples the front axle's mean spin angle to the
+       rear axle's, front = (1 + lead) * (r_rear / r_front) * rear. The coupling ratio below is
+       a placeholder; the simulation writes the tyres' value into the tendon's coefficients
+       (wrap_prm) and switches the equality on (eq_active) when four-wheel drive is engaged. -->
+  <tendon>
+    <fixed name="driveline">
+      <joint joint="spin_fl" coef="0.5"/>
+      <joint joint="spin_fr" coef="0.5"/>
+      <joint joint="spin_rl" coef="-0.67"/>
+      <joint joint="spin_rr" coef="-0.67"/>
+    </fixed>
+  </tendon>
+
+  <equality>
+    <tendon name="four_wheel_drive" tendon1="driveline" active="false" solref="0.01 1"/>
+  </equality>
+
   <actuator>
     <position name="steer_fl" joint="steer_fl" class="steer"/>
     <position name="steer_fr" joint="steer_fr" class="steer"/>

@@ -311,7 +311,6 @@ def drivers(
         qadr = lay[TL_ROOT_QPOS]
         first = lay[TL_FIRST_WHEEL]
         speed = _forward_speed(qvel, xmat, chassis, lay[TL_ROOT_DOF])
-        omega_front = 0.5 * (wheel_out[first, WO_OMEGA] + wheel_out[first + 1, WO_OMEGA])
         omega_rear = 0.5 * (wheel_out[first + 2, WO_OMEGA] + wheel_out[first + 3, WO_OMEGA])
         cmd = commands[i]
         drv.driver_step(
@@ -324,7 +323,6 @@ def drivers(
             qpos[qadr + 1] - lane_y_tractor[i],
             _yaw_of(qpos, qadr),
             speed,
-            omega_front,
             omega_rear,
             cmd,
         )

@@ -6,9 +6,10 @@ numba step loop can evaluate :func:`driver_step` without Python overhead.
 - Speed: a PI controller on the drive torque of the driven wheels follows a piecewise-linear
   target speed profile (m/s over s). Torque and power limits (N m at the wheels, W); the
   integrator is frozen while the output saturates (anti-windup).
-- Four-wheel drive (switchable): the front axle is coupled to the rear by a stiff torsional
-  damper that enforces the front lead: front spin rate = (1 + lead) * rear spin rate *
-  r_rear / r_front. Its torque is taken from the rear axle (an internal driveline torque).
+- Four-wheel drive (switchable) is a rigid driveline, not a torque law: the simulation engages
+  a MuJoCo equality on the ``driveline`` tendon that holds the front axle's mean spin at
+  (1 + lead) * (r_rear / r_front) times the rear axle's. The driver's torque goes to the rear
+  axle; the driveline carries the front's share.
 - Brakes: a brake torque (N m, sum over all wheels) ramps in at ``brake_time``, split between
   the axles; the drive torque is cut from then on. The parking brake holds the rear wheels.
   Brake torques are Coulomb friction of the spin joints (MuJoCo ``dof_frictionloss``), which
@@ -35,26 +36,22 @@ D_KP = 0  # N m per m/s
 D_KI = 1  # N m per m
 D_TORQUE_MAX = 2  # N m, total drive torque at the wheels
 D_POWER_MAX = 3  # W
-D_FOUR_WD = 4  # 0 or 1
-D_FRONT_LEAD = 5  # fraction
-D_AXLE_RATIO = 6  # r_dyn rear / r_dyn front
-D_COUPLING = 7  # N m s/rad, torsional damping of the 4WD coupling
-D_STEER_KIND = 8
-D_STEER_TIME = 9  # s, start of the programme
-D_STEER_ANGLE = 10  # rad (step, ramp final, sine amplitude); m for lane_change (offset)
-D_STEER_RATE = 11  # rad/s (ramp); Hz (sine); m (lane_change length)
-D_STEER_CYCLES = 12  # sine periods; lane change start x (m)
-D_PREVIEW = 13  # s, look-ahead time of the path follower
-D_BRAKE_TIME = 14  # s (inf: never)
-D_BRAKE_TORQUE = 15  # N m, sum over all wheels
-D_BRAKE_RAMP = 16  # s
-D_BRAKE_FRONT_SHARE = 17  # fraction of the brake torque on the front axle
-D_PARKING = 18  # 0 or 1
-D_PARKING_TORQUE = 19  # N m per rear wheel
-D_WHEELBASE = 20  # m
-D_TRACK = 21  # m
-D_STEER_MAX = 22  # rad
-N_DRIVER = 23
+D_STEER_KIND = 4
+D_STEER_TIME = 5  # s, start of the programme
+D_STEER_ANGLE = 6  # rad (step, ramp final, sine amplitude); m for lane_change (offset)
+D_STEER_RATE = 7  # rad/s (ramp); Hz (sine); m (lane_change length)
+D_STEER_CYCLES = 8  # sine periods; lane change start x (m)
+D_PREVIEW = 9  # s, look-ahead time of the path follower
+D_BRAKE_TIME = 10  # s (inf: never)
+D_BRAKE_TORQUE = 11  # N m, sum over all wheels
+D_BRAKE_RAMP = 12  # s
+D_BRAKE_FRONT_SHARE = 13  # fraction of the brake torque on the front axle
+D_PARKING = 14  # 0 or 1
+D_PARKING_TORQUE = 15  # N m per rear wheel
+D_WHEELBASE = 16  # m
+D_TRACK = 17  # m
+D_STEER_MAX = 18  # rad
+N_DRIVER = 19
 
 #: Points of the target speed table (time, speed) per tractor.
 SPEED_POINTS = 16
@@ -71,7 +68,6 @@ class DriverConfig:
     power_max: float = 120e3  # W
     four_wheel_drive: bool = False
     front_lead: float = 0.02
-    coupling_damping: float = 4000.0  # N m s/rad
     steer: str = "none"
     steer_time: float = 1.0
     steer_angle: float = 0.0
@@ -97,7 +93,7 @@ class DriverConfig:
 
 
 def pack_driver(
-    config: DriverConfig, wheelbase: float, track: float, axle_ratio: float
+    config: DriverConfig, wheelbase: float, track: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The driver row ``[N_DRIVER]`` and its speed table ``[2, SPEED_POINTS]``."""
     row = np.zeros(N_DRIVER)
@@ -105,10 +101,6 @@ def pack_driver(
     row[D_KI] = config.speed_integral_gain
     row[D_TORQUE_MAX] = config.torque_max
     row[D_POWER_MAX] = config.power_max
-    row[D_FOUR_WD] = float(config.four_wheel_drive)
-    row[D_FRONT_LEAD] = config.front_lead
-    row[D_AXLE_RATIO] = axle_ratio
-    row[D_COUPLING] = config.coupling_damping
     row[D_STEER_KIND] = STEER_KINDS[config.steer]
     row[D_STEER_TIME] = config.steer_time
     row[D_STEER_ANGLE] = config.steer_angle
@@ -207,7 +199,6 @@ def driver_step(
     y: float,
     yaw: float,
     speed: float,
-    omega_front: float,
     omega_rear: float,
     out: np.ndarray,
 ) -> None:
@@ -228,16 +219,10 @@ def driver_step(
         torque = max(-limit_t, min(limit_t, raw))
         if torque == raw or raw * error < 0.0:
             state[0] += error * dt
-    coupling = 0.0
-    if row[D_FOUR_WD] > 0.5:
-        demanded = (1.0 + row[D_FRONT_LEAD]) * omega_rear * row[D_AXLE_RATIO]
-        coupling = row[D_COUPLING] * (demanded - omega_front)
-    out[2] = 0.5 * coupling
-    out[3] = 0.5 * coupling
-    # The driveline takes the coupling's torque from the rear axle (gear ratio front/rear).
-    reaction = coupling * (1.0 + row[D_FRONT_LEAD]) * row[D_AXLE_RATIO]
-    out[4] = 0.5 * (torque - reaction)
-    out[5] = 0.5 * (torque - reaction)
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = 0.5 * torque
+    out[5] = 0.5 * torque
 
     brake = 0.0
     if braking:

@@ -157,10 +157,9 @@ class Simulation:
         self.wheel_layout = np.zeros((self.n_wheels, cp.N_WL), dtype=np.int64)
         self.tractor_layout = np.zeros((self.n_tractors, cp.N_TL), dtype=np.int64)
         self.lane_y_tractor = np.zeros(self.n_tractors)
-        self.driver_rows = np.zeros((self.n_tractors, len(pack_driver(DriverConfig(), 1, 1, 1)[0])))
-        self.speed_tables = np.zeros(
-            (self.n_tractors, *pack_driver(DriverConfig(), 1, 1, 1)[1].shape)
-        )
+        row, table = pack_driver(DriverConfig(), 1.0, 1.0)
+        self.driver_rows = np.zeros((self.n_tractors, *row.shape))
+        self.speed_tables = np.zeros((self.n_tractors, *table.shape))
         for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
             body0 = m.body_pos[idx.chassis_body]
             self.lane_y_tractor[i] = body0[1]
@@ -186,11 +185,10 @@ class Simulation:
             lay[cp.TL_FIRST_WHEEL] = 4 * i
             lay[cp.TL_N_DOF] = self._tractor_dofs(idx)
             lay[cp.TL_N_QPOS] = self._tractor_dofs(idx) + 1
-            rear_radius = setup.tyres[2].geometry.rolling_radius
-            front_radius = setup.tyres[0].geometry.rolling_radius
             self.driver_rows[i], self.speed_tables[i] = pack_driver(
-                setup.driver, self.wheelbase(i), self.track(i), rear_radius / front_radius
+                setup.driver, self.wheelbase(i), self.track(i)
             )
+            self._set_driveline(i, setup)
         self.lane_y = np.repeat(self.lane_y_tractor, 4)
         self.header, self.heights = self.terrain.packed()
         self.heights = np.ascontiguousarray(self.heights, dtype=np.float64)
@@ -201,6 +199,20 @@ class Simulation:
         self.commands = np.zeros((self.n_tractors, 10))
         self.status = np.full(4, -1, dtype=np.int64)
         self._wheel_columns = cp._WHEEL_OUT_COLUMNS
+
+    def _set_driveline(self, i: int, setup: TractorSetup) -> None:
+        """Four-wheel drive: the driveline tendon's ratio from the tyres and the front lead, and
+        its equality engaged (it holds from the reset, where all spin angles are zero)."""
+        m = self.model
+        prefix = self.indices[i].prefix
+        tendon = m.tendon(f"{prefix}driveline")
+        adr, num = int(m.tendon_adr[tendon.id]), int(m.tendon_num[tendon.id])
+        ratio = (1.0 + setup.driver.front_lead) * (
+            setup.tyres[2].geometry.rolling_radius / setup.tyres[0].geometry.rolling_radius
+        )
+        # Joint order in the tendon: spin_fl, spin_fr, spin_rl, spin_rr.
+        m.wrap_prm[adr : adr + num] = (0.5, 0.5, -0.5 * ratio, -0.5 * ratio)
+        m.eq_active0[m.equality(f"{prefix}four_wheel_drive").id] = setup.driver.four_wheel_drive
 
     def _tractor_dofs(self, idx: TractorIndex) -> int:
         m = self.model
