@@ -23,6 +23,7 @@ from pathlib import Path
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig
 from sims.errors import UserError
+from sims.render_command import demo_video
 from sims.rig_command import KMH, summarise_steer, summarise_sweep
 
 
@@ -182,6 +183,7 @@ STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
     Step("runout", "the tractor at 40 km/h with 5 mm rear runout", tractor_runout),
     Step("sweep", "speed sweep for the critical velocity (runout)", runout_sweep),
+    Step("video", "video of the tractor at the critical speed (runout)", demo_video),
 ]
 
 

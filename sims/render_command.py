@@ -271,3 +271,21 @@ def drive_region_for(scenario: Scenario) -> tuple[tuple[float, float], tuple[flo
     from sims.render import drive_region
 
     return drive_region(drive_extent(scenario, scenario.duration))
+
+
+def demo_video(out_root: Path) -> None:
+    """Demo step: 6 s of the runout scenario at 40 km/h (the critical speed) as an MP4 and a
+    PNG still, 480x360, under ``out_root/video``."""
+    from sims.render import RenderOptions
+    from sims.scenario import load_scenario
+
+    out = Path(out_root) / "video"
+    scenario = load_scenario("runout", ["duration_s=6", "speed_kmh=40"])
+    options = RenderOptions(width=480, height=360, fps=30.0)
+    video, still = out / "runout.mp4", out / "runout.png"
+    times = render_scenario(scenario, video, options, still=still, still_at=4.0)
+    print(
+        f"  runout at 40 km/h, 5 mm rear runout: {times.frames} frames "
+        f"{options.width}x{options.height} (physics {times.physics:.1f} s, rendering "
+        f"{times.rendering:.1f} s) -> {video}, still -> {still}"
+    )

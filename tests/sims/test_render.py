@@ -181,3 +181,12 @@ def test_bad_options_are_user_errors() -> None:
         RenderOptions(width=161).check()
     with pytest.raises(UserError, match="camera"):
         RenderOptions(camera="drone").check()
+
+
+def test_view_without_a_display_is_a_clear_error(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
+    from sims.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", "runout"]) == 2
+    assert "needs a display" in capsys.readouterr().err
