@@ -313,12 +313,6 @@ def test_four_wheel_drive_puts_drive_force_on_the_front_axle() -> None:
     assert total[1] == pytest.approx(total[0], rel=0.05)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (sims/driver.py): the 4WD coupling is a damper of 4000 N m s/rad, far softer "
-    "than the front tyres' longitudinal stiffness (C_s*r^2/v, about 3e4 N m s/rad per axle at "
-    "10 km/h); it does not enforce the front lead (front overspeed about 0.1 % instead of 2 %)",
-)
 def test_four_wheel_drive_front_spin_exceeds_the_kinematic_one_by_the_lead() -> None:
     four = _accelerating(True)
     window = (four["t"] > 2.0) & (four["t"] < 3.9)
