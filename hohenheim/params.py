@@ -247,34 +247,46 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
     return TyreParams(name=name, source=source, **groups)
 
 
-def shipped_tyres() -> list[str]:
-    """Names of the tyre files shipped in ``hohenheim/tyres``."""
-    folder = resources.files("hohenheim") / "tyres"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+def shipped_files(package: str, folder: str) -> list[str]:
+    """Names (without ``.toml``) of the TOML files shipped in ``package/folder``."""
+    root = resources.files(package) / folder
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
 
 
-def load_tyre(name_or_path: str | Path) -> TyreParams:
-    """Load a shipped tyre by name (e.g. ``"520-70R38"``) or a TOML file by path."""
-    text: str
-    source: str
+def read_toml(
+    name_or_path: str | Path, package: str, folder: str, kind: str, error: type[Exception]
+) -> tuple[dict[str, Any], str]:
+    """Parsed TOML and its source name: a file by path, or a file shipped in
+    ``package/folder`` by name. Problems raise ``error`` naming the file (``kind`` says what
+    it is, e.g. "tyre")."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         source = str(candidate)
         try:
             text = candidate.read_text()
         except OSError as err:
-            raise ParameterError(f"{source}: cannot read tyre file ({err.strerror})") from None
+            raise error(f"{source}: cannot read {kind} file ({err.strerror})") from None
     else:
-        resource = resources.files("hohenheim") / "tyres" / f"{name_or_path}.toml"
+        resource = resources.files(package) / folder / f"{name_or_path}.toml"
         if not resource.is_file():
-            raise ParameterError(
-                f"unknown tyre '{name_or_path}': not a file, and not one of the shipped tyres "
-                f"({', '.join(shipped_tyres())})"
+            raise error(
+                f"unknown {kind} '{name_or_path}': not a file, and not one of the shipped "
+                f"{kind}s ({', '.join(shipped_files(package, folder))})"
             )
-        source = f"hohenheim/tyres/{name_or_path}.toml"
+        source = f"{package}/{folder}/{name_or_path}.toml"
         text = resource.read_text()
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{source}: not valid TOML ({err})") from None
+        raise error(f"{source}: not valid TOML ({err})") from None
+
+
+def shipped_tyres() -> list[str]:
+    """Names of the tyre files shipped in ``hohenheim/tyres``."""
+    return shipped_files("hohenheim", "tyres")
+
+
+def load_tyre(name_or_path: str | Path) -> TyreParams:
+    """Load a shipped tyre by name (e.g. ``"520-70R38"``) or a TOML file by path."""
+    data, source = read_toml(name_or_path, "hohenheim", "tyres", "tyre", ParameterError)
     return params_from_dict(data, source)

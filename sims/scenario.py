@@ -17,11 +17,11 @@ import copy
 import math
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from hohenheim import ParameterError, load_tyre
+from hohenheim.params import read_toml, shipped_files
 from sims import terrain as terrain_mod
 from sims.driver import STEER_KINDS, DriverConfig
 from sims.errors import UserError
@@ -362,8 +362,7 @@ def _load_tyre(name: str, source: str, axle: str):
 
 def shipped_scenarios() -> list[str]:
     """Names of the scenarios shipped in ``sims/scenarios``."""
-    folder = resources.files("sims") / "scenarios"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return shipped_files("sims", "scenarios")
 
 
 def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
@@ -383,25 +382,6 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
 
 def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """A shipped scenario by name (``runout``) or a user's TOML file, with overrides."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        source = str(path)
-        try:
-            text = path.read_text()
-        except OSError as err:
-            raise UserError(f"{source}: cannot read scenario ({err.strerror})") from None
-    else:
-        resource = resources.files("sims") / "scenarios" / f"{name_or_path}.toml"
-        if not resource.is_file():
-            raise UserError(
-                f"unknown scenario '{name_or_path}': not a file, and not one of the shipped "
-                f"scenarios ({', '.join(shipped_scenarios())})"
-            )
-        source = f"sims/scenarios/{name_or_path}.toml"
-        text = resource.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise UserError(f"{source}: not valid TOML ({err})") from None
+    data, source = read_toml(name_or_path, "sims", "scenarios", "scenario", UserError)
     scenario = scenario_from_dict(data, source)
     return scenario.with_overrides(overrides) if overrides else scenario
