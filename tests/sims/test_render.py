@@ -15,17 +15,11 @@ from sims.errors import UserError
 W, H, FPS, DURATION = 160, 120, 10.0, 1.0
 
 
-def _renderable() -> bool:
+def test_headless_opengl_is_available() -> None:
+    """CI installs EGL and OSMesa (.ci/run); without them every render test below fails."""
     from sims import render
 
-    try:
-        render.gl_backend()
-    except UserError:
-        return False
-    return True
-
-
-pytestmark = pytest.mark.skipif(not _renderable(), reason="no headless OpenGL (EGL or OSMesa)")
+    assert render.gl_backend() in ("egl", "osmesa")
 
 
 def _scenario(**overrides: object):
