@@ -185,7 +185,7 @@ def sliding_velocity_jacobian(
     angle, angle_slope = steady_slip_angle_slope(force_y, load, p, table)
     tan_angle = math.tan(angle)
     tan_slope = (1.0 + tan_angle * tan_angle) * angle_slope
-    force = math.hypot(force_x, force_y)
+    force = math.sqrt(force_x * force_x + force_y * force_y)
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if force <= 1e-9:

@@ -272,13 +272,13 @@ def tyre_forces(
         wo[WO_M_ROLL] = roll_moment
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _yaw_of(qpos: np.ndarray, adr: int) -> float:
     qw, qx, qy, qz = qpos[adr + 3], qpos[adr + 4], qpos[adr + 5], qpos[adr + 6]
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forward_speed(qvel: np.ndarray, xmat: np.ndarray, chassis: int, dof: int) -> float:
     return (
         qvel[dof] * xmat[chassis, 0]
@@ -287,7 +287,7 @@ def _forward_speed(qvel: np.ndarray, xmat: np.ndarray, chassis: int, dof: int) -
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drivers(
     t: float,
     dt: float,
@@ -334,7 +334,7 @@ def drivers(
             driver_state[i, DS_BRAKE + k] = cmd[6 + k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def restore_brakes(
     frictionloss: np.ndarray, driver_state: np.ndarray, tractor_layout: np.ndarray
 ) -> None:
@@ -423,7 +423,43 @@ def check(
     tractor_layout: np.ndarray,
     wheel_out: np.ndarray,
 ) -> tuple[int, int, int]:
-    """First failing ``(tractor, wheel or -1, quantity code)``, or ``(-1, -1, -1)``."""
+    """First failing ``(tractor, wheel or -1, quantity code)``, or ``(-1, -1, -1)``.
+
+    Fast path: one sum over the whole state (a NaN or infinity anywhere makes it non-finite)
+    and the largest speeds, loads and spin rates; only if that fails, the search that names
+    the tractor, wheel and quantity."""
+    total = 0.0
+    for k in range(qpos.shape[0]):
+        total += qpos[k]
+    for k in range(qvel.shape[0]):
+        total += qvel[k]
+    for k in range(sensordata.shape[0]):
+        total += sensordata[k]
+    fastest = 0.0
+    for i in range(tractor_layout.shape[0]):
+        dof = tractor_layout[i, TL_ROOT_DOF]
+        for k in range(6):
+            fastest = max(fastest, abs(qvel[dof + k]))
+    heaviest = 0.0
+    spin = 0.0
+    for w in range(wheel_out.shape[0]):
+        total += wheel_out[w, WO_FX] + wheel_out[w, WO_FY]
+        heaviest = max(heaviest, wheel_out[w, WO_FZ])
+        spin = max(spin, abs(wheel_out[w, WO_OMEGA]))
+    if math.isfinite(total) and fastest <= MAX_SPEED and heaviest <= MAX_LOAD and spin <= MAX_SPIN:
+        return -1, -1, -1
+    return _find_failure(qpos, qvel, sensordata, tractor_layout, wheel_out)
+
+
+@njit(cache=True)
+def _find_failure(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    sensordata: np.ndarray,
+    tractor_layout: np.ndarray,
+    wheel_out: np.ndarray,
+) -> tuple[int, int, int]:
+    """The first failing ``(tractor, wheel or -1, quantity code)`` in detail."""
     for i in range(tractor_layout.shape[0]):
         lay = tractor_layout[i]
         for k in range(lay[TL_N_QPOS]):
