@@ -22,9 +22,12 @@ for the stiff cases (light load, high speed, the infinite slope of ``|f|^c2`` at
 to the friction limit) its slope is taken at the clamp, not as 0: a zero Jacobian there makes
 the step from the limit explicit, and at high slip, slip angle or speed it overshoots the
 narrow band below the peak into a period-2 oscillation of the force. The ground cannot
-transmit more than friction: the deflection is limited so that ``|F_s| <= peak*F_z``, and the
-total force (spring plus damper) is clamped to the same bound, so at lift-off (``F_z = 0``)
-forces vanish and the deflections relax to zero. Nothing divides by ``F_z``.
+transmit more than friction: the spring forces stay within the grip bounds
+``|F_x| <= mu_x*F_z``, ``|F_y| <= mu_y*F_z``. A step that would leave them ends on the bound
+with the force along the sliding velocity: along the kinematic drive ``u`` when the demand
+exceeds the grip, along the old force when the grip shrinks under it. The total force (spring
+plus damper) is scaled into the same bounds, so at lift-off (``F_z = 0``) forces vanish and the
+deflections relax to zero. Nothing divides by ``F_z``.
 """
 
 from __future__ import annotations
@@ -185,7 +188,7 @@ def sliding_velocity_jacobian(
     angle, angle_slope = steady_slip_angle_slope(force_y, load, p, table)
     tan_angle = math.tan(angle)
     tan_slope = (1.0 + tan_angle * tan_angle) * angle_slope
-    force = math.sqrt(force_x * force_x + force_y * force_y)
+    force = math.hypot(force_x, force_y)
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if force <= 1e-9:
@@ -223,20 +226,81 @@ def sliding_velocity(
 
 
 @njit(cache=True, inline="always")
-def _limited_deflection(
-    deflection: float, limit: float, c1: float, c2: float
-) -> tuple[float, float]:
-    """Deflection (m) limited so its spring force does not exceed ``limit`` (N), and that
-    spring force (N)."""
-    force = spring_force(deflection, c1, c2)
-    if abs(force) <= limit:
-        return deflection, force
-    return math.copysign(spring_deflection(limit, c1, c2), deflection), math.copysign(limit, force)
+def grip_scale(force_x: float, force_y: float, limit_x: float, limit_y: float) -> float:
+    """Factor (<= 1) that brings a force (N) into the grip bounds ``|F_x| <= limit_x``,
+    ``|F_y| <= limit_y`` (N) keeping its direction; 0 when there is no grip."""
+    if limit_x <= 0.0 or limit_y <= 0.0:
+        return 0.0
+    q = max(abs(force_x) / limit_x, abs(force_y) / limit_y)
+    return 1.0 if q <= 1.0 else 1.0 / q
 
 
 @njit(cache=True, inline="always")
-def _clamp(value: float, limit: float) -> float:
-    return max(-limit, min(limit, value))
+def _on_grip_bound(
+    d_x: float, d_y: float, limit_x: float, limit_y: float, p: np.ndarray
+) -> tuple[float, float, float, float]:
+    """Deflections (m) whose spring forces (N) lie on the grip bound in direction d."""
+    reach = 1.0 / max(abs(d_x) / limit_x, abs(d_y) / limit_y)
+    force_x = d_x * reach
+    force_y = d_y * reach
+    return (
+        spring_deflection(force_x, p[P_C1X], p[P_C2X]),
+        spring_deflection(force_y, p[P_C1Y], p[P_C2Y]),
+        force_x,
+        force_y,
+    )
+
+
+@njit(cache=True, inline="always")
+def _limited_deflections(
+    f_x: float,
+    f_y: float,
+    new_x: float,
+    new_y: float,
+    drive_x: float,
+    drive_y: float,
+    limit_x: float,
+    limit_y: float,
+    p: np.ndarray,
+) -> tuple[float, float, float, float]:
+    """The new deflections (m) limited so their spring forces (N) lie within the grip bounds
+    (``|F_x| <= mu_x F_z``, ``|F_y| <= mu_y F_z``: the largest forces the curves give), and
+    those forces.
+
+    Where the step would leave the bounds, the tread slides and its force, on the bound, points
+    along the sliding velocity: along the kinematic drive ``u`` when the demand exceeds the
+    grip (the old force was within the bounds), along the old spring force when the grip
+    shrank under it (a falling wheel load; the deflection relaxes).
+    """
+    force_x = spring_force(new_x, p[P_C1X], p[P_C2X])
+    force_y = spring_force(new_y, p[P_C1Y], p[P_C2Y])
+    scale = grip_scale(force_x, force_y, limit_x, limit_y)
+    if scale >= 1.0:
+        return new_x, new_y, force_x, force_y
+    if scale <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    old_x = spring_force(f_x, p[P_C1X], p[P_C2X])
+    old_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    if grip_scale(old_x, old_y, limit_x, limit_y) >= 1.0 and (drive_x != 0.0 or drive_y != 0.0):
+        return _on_grip_bound(drive_x, drive_y, limit_x, limit_y, p)
+    if old_x != 0.0 or old_y != 0.0:
+        return _on_grip_bound(old_x, old_y, limit_x, limit_y, p)
+    return _on_grip_bound(force_x, force_y, limit_x, limit_y, p)
+
+
+@njit(cache=True, inline="always")
+def _implicit_correction(
+    rhs_x: float, rhs_y: float, dt: float, j_xx: float, j_xy: float, j_yx: float, j_yy: float
+) -> tuple[float, float]:
+    """Solve ``(I + dt*J) c = rhs`` (m), falling back to the diagonal when ill-conditioned."""
+    m_xx = 1.0 + dt * j_xx
+    m_xy = dt * j_xy
+    m_yx = dt * j_yx
+    m_yy = 1.0 + dt * j_yy
+    det = m_xx * m_yy - m_xy * m_yx
+    if det > 0.25 * m_xx * m_yy and m_xx > 0.0 and m_yy > 0.0:
+        return (m_yy * rhs_x - m_xy * rhs_y) / det, (m_xx * rhs_y - m_yx * rhs_x) / det
+    return rhs_x / max(m_xx, 1.0), rhs_y / max(m_yy, 1.0)
 
 
 @njit(cache=True, inline="always")
@@ -270,22 +334,12 @@ def wheel_step(
     rate_x = drive_x - vsl_x
     rate_y = drive_y - vsl_y
     # Linearly implicit Euler: (I + dt*J) delta = dt*rate, J = d v_sl / d f.
-    m_xx = 1.0 + dt * j_xx
-    m_xy = dt * j_xy
-    m_yx = dt * j_yx
-    m_yy = 1.0 + dt * j_yy
-    det = m_xx * m_yy - m_xy * m_yx
-    if det > 0.25 * m_xx * m_yy and m_xx > 0.0 and m_yy > 0.0:
-        delta_x = dt * (m_yy * rate_x - m_xy * rate_y) / det
-        delta_y = dt * (m_xx * rate_y - m_yx * rate_x) / det
-    else:  # weakly conditioned coupling: fall back to the diagonal implicit step
-        delta_x = dt * rate_x / max(m_xx, 1.0)
-        delta_y = dt * rate_y / max(m_yy, 1.0)
+    delta_x, delta_y = _implicit_correction(dt * rate_x, dt * rate_y, dt, j_xx, j_xy, j_yx, j_yy)
     vsl_x += j_xx * delta_x + j_xy * delta_y
     vsl_y += j_yx * delta_x + j_yy * delta_y
-
-    new_x, spring_x = _limited_deflection(f_x + delta_x, limit_x, p[P_C1X], p[P_C2X])
-    new_y, spring_y = _limited_deflection(f_y + delta_y, limit_y, p[P_C1Y], p[P_C2Y])
+    new_x, new_y, spring_x, spring_y = _limited_deflections(
+        f_x, f_y, f_x + delta_x, f_y + delta_y, drive_x, drive_y, limit_x, limit_y, p
+    )
     rate_x = (new_x - f_x) / dt
     rate_y = (new_y - f_y) / dt
     state[S_FX] = new_x
@@ -293,8 +347,9 @@ def wheel_step(
 
     force_x = spring_x + p[P_DX] * rate_x
     force_y = spring_y + p[P_DY] * rate_y
-    out[OUT_FX] = _clamp(force_x, limit_x)
-    out[OUT_FY] = _clamp(force_y, limit_y)
+    scale = grip_scale(force_x, force_y, limit_x, limit_y)
+    out[OUT_FX] = scale * force_x
+    out[OUT_FY] = scale * force_y
     fade_omega = ROLLING_RESISTANCE_FADE_SPEED / p[P_ROLLING_RADIUS]
     out[OUT_M_ROLL] = (
         -p[P_ROLLING_RESISTANCE] * p[P_ROLLING_RADIUS] * load * math.tanh(omega / fade_omega)
@@ -367,8 +422,10 @@ _COMPILED = (
     "_spring_rate",
     "sliding_velocity_jacobian",
     "sliding_velocity",
-    "_limited_deflection",
-    "_clamp",
+    "_implicit_correction",
+    "grip_scale",
+    "_on_grip_bound",
+    "_limited_deflections",
     "wheel_step",
     "step_wheels",
     "vertical_force",

@@ -100,6 +100,7 @@ def test_a_failing_point_is_recorded_while_the_others_finish(tmp_path: Path) -> 
 
 def test_dask_local_cluster_equals_serial(tmp_path: Path) -> None:
     import distributed
+
     points = grid([30.0, 45.0], [])
     serial = run_sweep("runout", SHORT, points, tmp_path / "serial", jobs=1)
     with distributed.LocalCluster(
