@@ -345,37 +345,16 @@ def restore_brakes(
 
 
 @njit(cache=True)
-def pre_step(
-    t: float,
-    dt: float,
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    xpos: np.ndarray,
-    xmat: np.ndarray,
-    xipos: np.ndarray,
-    cvel: np.ndarray,
-    subtree_com: np.ndarray,
-    xfrc: np.ndarray,
-    ctrl: np.ndarray,
-    frictionloss: np.ndarray,
-    tyre_state: np.ndarray,
-    driver_state: np.ndarray,
-    wheel_layout: np.ndarray,
-    lane_y: np.ndarray,
-    params: np.ndarray,
-    tables: np.ndarray,
-    header: np.ndarray,
-    heights: np.ndarray,
-    n_samples: int,
-    tractor_layout: np.ndarray,
-    driver_rows: np.ndarray,
-    speed_tables: np.ndarray,
-    lane_y_tractor: np.ndarray,
-    tyre_out: np.ndarray,
-    wheel_out: np.ndarray,
-    commands: np.ndarray,
-) -> None:
-    """Between ``mj_step1`` and ``mj_step2``: tyre forces, then the drivers."""
+def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: tuple) -> None:
+    """Between ``mj_step1`` and ``mj_step2``: tyre forces, then the drivers.
+
+    The bundles (tuples, see :func:`advance`): ``mj`` MuJoCo's arrays, ``tyres`` the tyre
+    states and parameters, ``fleet`` the drivers' states and layout, ``work`` the outputs.
+    """
+    qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc, ctrl, frictionloss, _ = mj
+    tyre_state, wheel_layout, lane_y, params, tables, header, heights, n_samples = tyres
+    driver_state, tractor_layout, driver_rows, speed_tables, lane_y_tractor = fleet
+    tyre_out, wheel_out, commands = work
     tyre_forces(
         qpos,
         qvel,
@@ -543,6 +522,52 @@ def record_row(
 
 
 @njit(cache=True)
+def post_step(
+    t: float,
+    gravity: float,
+    mj: tuple,
+    fleet: tuple,
+    work: tuple,
+    wheel_columns: np.ndarray,
+    record: np.ndarray,
+    rows: int,
+    due: bool,
+    status: np.ndarray,
+) -> tuple[int, bool]:
+    """After ``mj_step2``: the sanity check and, when ``due`` (or on failure), one recording
+    row at ``record[rows]``. Returns the rows written so far and whether the step failed
+    (``status`` then gets ``[tractor, wheel, quantity]``)."""
+    qpos, qvel, _, xmat, _, _, _, _, _, _, sensordata = mj
+    tractor_layout = fleet[1]
+    lane_y_tractor = fleet[4]
+    _, wheel_out, commands = work
+    bad_tractor, bad_wheel, bad_quantity = check(qpos, qvel, sensordata, tractor_layout, wheel_out)
+    failed = bad_tractor >= 0
+    if (due or failed) and rows < record.shape[0]:
+        record_row(
+            t,
+            qpos,
+            xmat,
+            qvel,
+            sensordata,
+            gravity,
+            tractor_layout,
+            wheel_out,
+            commands,
+            lane_y_tractor,
+            wheel_columns,
+            record[rows],
+        )
+        rows += 1
+    if failed:
+        status[0] = bad_tractor
+        status[1] = bad_wheel
+        status[2] = bad_quantity
+    status[3] = rows
+    return rows, failed
+
+
+@njit(cache=True)
 def advance(
     step1: np.uint64,
     step2: np.uint64,
@@ -552,33 +577,10 @@ def advance(
     t0: float,
     dt: float,
     gravity: float,
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    xpos: np.ndarray,
-    xmat: np.ndarray,
-    xipos: np.ndarray,
-    cvel: np.ndarray,
-    subtree_com: np.ndarray,
-    xfrc: np.ndarray,
-    ctrl: np.ndarray,
-    frictionloss: np.ndarray,
-    sensordata: np.ndarray,
-    tyre_state: np.ndarray,
-    driver_state: np.ndarray,
-    wheel_layout: np.ndarray,
-    lane_y: np.ndarray,
-    params: np.ndarray,
-    tables: np.ndarray,
-    header: np.ndarray,
-    heights: np.ndarray,
-    n_samples: int,
-    tractor_layout: np.ndarray,
-    driver_rows: np.ndarray,
-    speed_tables: np.ndarray,
-    lane_y_tractor: np.ndarray,
-    tyre_out: np.ndarray,
-    wheel_out: np.ndarray,
-    commands: np.ndarray,
+    mj: tuple,
+    tyres: tuple,
+    fleet: tuple,
+    work: tuple,
     wheel_columns: np.ndarray,
     record: np.ndarray,
     record_every: int,
@@ -587,71 +589,25 @@ def advance(
 ) -> int:
     """Run ``n_steps`` coupled steps in compiled code; returns the steps done.
 
-    Every ``record_every``-th step (counted from ``record_offset``) writes a row of ``record``
-    ``[rows, T, N_COLUMNS]``. On a failed check ``status`` gets ``[tractor, wheel, quantity]``
-    and the loop stops after recording the failing step.
+    Bundles: ``mj = (qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc_applied, ctrl,
+    dof_frictionloss, sensordata)``; ``tyres = (tyre_state, wheel_layout, lane_y, params,
+    tables, terrain_header, terrain_heights, footprint_samples)``; ``fleet = (driver_state,
+    tractor_layout, driver_rows, speed_tables, lane_y_tractor)``; ``work = (tyre_out,
+    wheel_out, commands)``. Every ``record_every``-th step (counted from ``record_offset``)
+    writes a row of ``record[rows, T, N_COLUMNS]``; on a failed check the loop stops after
+    recording the failing step. ``status[3]`` gets the rows written.
     """
     rows = 0
     for k in range(n_steps):
         t = t0 + k * dt
-        restore_brakes(frictionloss, driver_state, tractor_layout)
+        restore_brakes(mj[9], fleet[0], fleet[1])
         call_model_data(step1, model_ptr, data_ptr)
-        pre_step(
-            t,
-            dt,
-            qpos,
-            qvel,
-            xpos,
-            xmat,
-            xipos,
-            cvel,
-            subtree_com,
-            xfrc,
-            ctrl,
-            frictionloss,
-            tyre_state,
-            driver_state,
-            wheel_layout,
-            lane_y,
-            params,
-            tables,
-            header,
-            heights,
-            n_samples,
-            tractor_layout,
-            driver_rows,
-            speed_tables,
-            lane_y_tractor,
-            tyre_out,
-            wheel_out,
-            commands,
-        )
+        pre_step(t, dt, mj, tyres, fleet, work)
         call_model_data(step2, model_ptr, data_ptr)
-        bad_tractor, bad_wheel, bad_quantity = check(
-            qpos, qvel, sensordata, tractor_layout, wheel_out
+        due = (record_offset + k + 1) % record_every == 0
+        rows, failed = post_step(
+            t + dt, gravity, mj, fleet, work, wheel_columns, record, rows, due, status
         )
-        if (record_offset + k + 1) % record_every == 0 or bad_tractor >= 0:
-            if rows < record.shape[0]:
-                record_row(
-                    t + dt,
-                    qpos,
-                    xmat,
-                    qvel,
-                    sensordata,
-                    gravity,
-                    tractor_layout,
-                    wheel_out,
-                    commands,
-                    lane_y_tractor,
-                    wheel_columns,
-                    record[rows],
-                )
-                rows += 1
-        if bad_tractor >= 0:
-            status[0] = bad_tractor
-            status[1] = bad_wheel
-            status[2] = bad_quantity
-            status[3] = rows
+        if failed:
             return k + 1
-    status[3] = rows
     return n_steps

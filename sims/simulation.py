@@ -304,13 +304,10 @@ class Simulation:
         self.status[:] = -1
 
     # ----------------------------------------------------------------- stepping
-    def _advance(
-        self, n_steps: int, record: np.ndarray, record_every: int, offset: int
-    ) -> tuple[int, int]:
+    def _bundles(self) -> tuple[tuple, tuple, tuple, tuple]:
+        """The argument bundles of :func:`sims.coupling.advance` (views, no copies)."""
         m, d = self.model, self.data
-        self.status[:] = -1
-        t0 = float(d.time)
-        args_state = (
+        mj = (
             d.qpos,
             d.qvel,
             d.xpos,
@@ -321,7 +318,35 @@ class Simulation:
             d.xfrc_applied,
             d.ctrl,
             m.dof_frictionloss,
+            d.sensordata,
         )
+        tyres = (
+            self.tyre_state,
+            self.wheel_layout,
+            self.lane_y,
+            self.params,
+            self.tables,
+            self.header,
+            self.heights,
+            self.footprint_samples,
+        )
+        fleet = (
+            self.driver_state,
+            self.tractor_layout,
+            self.driver_rows,
+            self.speed_tables,
+            self.lane_y_tractor,
+        )
+        return mj, tyres, fleet, (self.tyre_out, self.wheel_out, self.commands)
+
+    def _advance(
+        self, n_steps: int, record: np.ndarray, record_every: int, offset: int
+    ) -> tuple[int, int]:
+        m, d = self.model, self.data
+        self.status[:] = -1
+        self.status[3] = 0
+        t0 = float(d.time)
+        mj, tyres, fleet, work = self._bundles()
         if self._addresses is not None:
             done = cp.advance(
                 np.uint64(self._addresses[0]),
@@ -332,24 +357,10 @@ class Simulation:
                 t0,
                 self.dt,
                 self.gravity,
-                *args_state,
-                d.sensordata,
-                self.tyre_state,
-                self.driver_state,
-                self.wheel_layout,
-                self.lane_y,
-                self.params,
-                self.tables,
-                self.header,
-                self.heights,
-                self.footprint_samples,
-                self.tractor_layout,
-                self.driver_rows,
-                self.speed_tables,
-                self.lane_y_tractor,
-                self.tyre_out,
-                self.wheel_out,
-                self.commands,
+                mj,
+                tyres,
+                fleet,
+                work,
                 self._wheel_columns,
                 record,
                 record_every,
@@ -362,47 +373,22 @@ class Simulation:
             t = t0 + k * self.dt
             cp.restore_brakes(m.dof_frictionloss, self.driver_state, self.tractor_layout)
             mujoco.mj_step1(m, d)
-            cp.pre_step(
-                t,
-                self.dt,
-                *args_state,
-                self.tyre_state,
-                self.driver_state,
-                self.wheel_layout,
-                self.lane_y,
-                self.params,
-                self.tables,
-                self.header,
-                self.heights,
-                self.footprint_samples,
-                self.tractor_layout,
-                self.driver_rows,
-                self.speed_tables,
-                self.lane_y_tractor,
-                self.tyre_out,
-                self.wheel_out,
-                self.commands,
-            )
+            cp.pre_step(t, self.dt, mj, tyres, fleet, work)
             mujoco.mj_step2(m, d)
-            bad = cp.check(d.qpos, d.qvel, d.sensordata, self.tractor_layout, self.wheel_out)
-            if ((offset + k + 1) % record_every == 0 or bad[0] >= 0) and rows < len(record):
-                cp.record_row(
-                    t + self.dt,
-                    d.qpos,
-                    d.xmat,
-                    d.qvel,
-                    d.sensordata,
-                    self.gravity,
-                    self.tractor_layout,
-                    self.wheel_out,
-                    self.commands,
-                    self.lane_y_tractor,
-                    self._wheel_columns,
-                    record[rows],
-                )
-                rows += 1
-            if bad[0] >= 0:
-                self.status[:3] = bad
+            due = (offset + k + 1) % record_every == 0
+            rows, failed = cp.post_step(
+                t + self.dt,
+                self.gravity,
+                mj,
+                fleet,
+                work,
+                self._wheel_columns,
+                record,
+                rows,
+                due,
+                self.status,
+            )
+            if failed:
                 return k + 1, rows
         return n_steps, rows
 
