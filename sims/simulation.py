@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -478,12 +478,3 @@ class Simulation:
         """Chassis origin (m, world; below the rear axle centre)."""
         adr = self.indices[tractor].root_qposadr
         return self.data.qpos[adr : adr + 3].copy()
-
-    def with_setups(self, tractors: Sequence[TractorSetup]) -> Simulation:
-        """A new simulation with other tractors on the same terrain and settings."""
-        return Simulation(tractors, self.terrain, self.dt, self.footprint_samples)
-
-
-def setup_with(setup: TractorSetup, **changes: object) -> TractorSetup:
-    """A copy of ``setup`` with fields replaced."""
-    return replace(setup, **changes)  # type: ignore[arg-type]

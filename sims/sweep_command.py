@@ -21,9 +21,6 @@ from typing import Any
 from sims.errors import UserError
 from sims.run_command import add_scenario_arguments
 
-#: The measures drawn on the resonance plot.
-PLOTTED = ("seat_az_rms", "awz_wk", "pitch_rate_rms", "dlc_rl", "dlc_fl")
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` command."""
