@@ -1,0 +1,86 @@
+"""``tractor-sim sweep``: outputs, summary, resume, run-up and bad input on the command line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sims.cli import main
+from sims.sweep import read_csv
+
+SHORT = ["--set", "duration_s=8", "--set", "settle_s=4"]
+
+
+def test_sweep_writes_csv_summary_and_plot(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    argv = ["sweep", "runout", "--speeds-kmh", "36:46:2", "--out", str(out), "--jobs", "1"]
+    assert main(argv + SHORT) == 0
+    rows = read_csv(out / "sweep.csv")
+    assert [float(r["speed_kmh"]) for r in rows] == [36.0, 38.0, 40.0, 42.0, 44.0, 46.0]
+    assert list(rows[0])[0] == "speed_kmh"
+    for column in ("seat_az_rms", "awz_wk", "av_vector_sum", "vdv_z", "dlc_rl", "fz_min_rl"):
+        assert column in rows[0]
+    summary = json.loads((out / "summary.json").read_text())
+    critical = summary["critical_speed_kmh"]["dlc_rl"]
+    assert 36.0 < critical < 46.0  # an interior peak, refined between grid points
+    assert summary["peaks"]["dlc_rl"]["peak"] >= max(float(r["dlc_rl"]) for r in rows) - 1e-9
+    rear = summary["predicted_critical_speeds_kmh"]["rear"]
+    assert critical == pytest.approx(rear["bounce"], rel=0.05)
+    assert (out / "resonance.png").stat().st_size > 10_000
+    assert len(list((out / "points").glob("*.json"))) == 6
+
+    # --resume finds everything done and reproduces the same table.
+    before = (out / "sweep.csv").read_bytes()
+    assert main(argv + SHORT + ["--resume"]) == 0
+    assert (out / "sweep.csv").read_bytes() == before
+
+
+def test_vary_gives_one_summary_entry_per_combination(tmp_path: Path) -> None:
+    out = tmp_path / "grid"
+    argv = ["sweep", "runout", "--speeds-kmh", "38,42,46", "--out", str(out), "--jobs", "1"]
+    argv += ["--vary", "tyres.rear.runout_mm=2,5", "--no-modes"]
+    assert main(argv + SHORT) == 0
+    rows = read_csv(out / "sweep.csv")
+    assert len(rows) == 6
+    assert {r["tyres.rear.runout_mm"] for r in rows} == {"2", "5"}
+    combinations = json.loads((out / "summary.json").read_text())["combinations"]
+    assert [c["values"] for c in combinations] == [
+        {"tyres.rear.runout_mm": 2},
+        {"tyres.rear.runout_mm": 5},
+    ]
+
+
+def test_runup_finds_the_resonance(tmp_path: Path) -> None:
+    out = tmp_path / "runup"
+    argv = ["sweep", "runout", "--runup", "--speeds-kmh", "30:54:1", "--out", str(out)]
+    assert main(argv + ["--runup-duration-s", "60", "--set", "settle_s=4"]) == 0
+    peaks = json.loads((out / "runup.json").read_text())["peaks"]
+    # A slow run-up passes the rear bounce resonance (about 42 km/h); sweeping through it
+    # shifts the apparent peak a little towards higher speeds.
+    assert 38.0 < peaks["dlc_rl"]["critical_speed_kmh"] < 48.0
+    assert (out / "runup.png").exists() and (out / "runup.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "arguments, words",
+    [
+        (["--speeds-kmh", "60:10:2"], "--speeds-kmh"),
+        (["--speeds-kmh", "10:200:10"], "out of range"),
+        (["--vary", "tyres.rear.nope=1,2"], "unknown key"),
+        (["--jobs", "0"], "--jobs"),
+        (["--batch", "99"], "--batch"),
+        (["--set", "tyres.rear.runout_mm=50"], "runout_mm"),
+    ],
+)
+def test_bad_input_exits_2_without_traceback(
+    tmp_path: Path, arguments: list[str], words: str
+) -> None:
+    command = [sys.executable, "-m", "sims", "sweep", "runout", "--out", str(tmp_path), *arguments]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert words in result.stderr
+    assert "Traceback" not in result.stderr
