@@ -173,7 +173,10 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     dotted, raw = (part.strip() for part in text.split("=", 1))
     section, _, key = dotted.rpartition(".")
     if section not in SCHEMA or key not in SCHEMA[section]:
-        allowed = [f"{s + '.' if s else ''}{k}" for s in SCHEMA for k in SCHEMA[s]]
+        if section in SCHEMA:  # a known section: its keys
+            allowed = [f"{section + '.' if section else ''}{k}" for k in SCHEMA[section]]
+        else:
+            allowed = [f"[{s}]" for s in SCHEMA if s] + ["top-level keys: " + ", ".join(SCHEMA[""])]
         raise UserError(f"--set {dotted}: unknown key; allowed: {', '.join(allowed)}")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
