@@ -260,7 +260,9 @@ def read_toml(
     ``package/folder`` by name. Problems raise ``error`` naming the file (``kind`` says what
     it is, e.g. "tyre")."""
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
+    # A path: anything ending in .toml or naming a file (a folder called like a shipped file,
+    # e.g. an output folder "runout", does not hide the shipped one).
+    if candidate.suffix == ".toml" or candidate.is_file():
         source = str(candidate)
         try:
             text = candidate.read_text()

@@ -107,3 +107,12 @@ def test_unknown_scenario_lists_the_shipped_ones() -> None:
     assert "no-such-scenario" in str(info.value)
     for name in SHIPPED:
         assert name in str(info.value)
+
+
+def test_a_folder_named_like_a_shipped_scenario_does_not_hide_it(tmp_path, monkeypatch) -> None:
+    """Users keep output folders named after scenarios (out/runout, or ./runout)."""
+    from sims.scenario import load_scenario
+
+    (tmp_path / "runout").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("runout").source == "sims/scenarios/runout.toml"
