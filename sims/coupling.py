@@ -136,6 +136,8 @@ _WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
 MAX_SPEED = 100.0  # m/s, any dof velocity of the chassis
 MAX_SPIN = 500.0  # rad/s
 MAX_LOAD = 2e6  # N
+#: Smallest z component of the chassis' up axis (cos 80 deg): below it the tractor rolled over.
+MIN_UPRIGHT = math.cos(math.radians(80.0))
 
 #: Codes of the quantity that failed the check (see :data:`FAILURE_NAMES`).
 FAILURE_NAMES = (
@@ -146,6 +148,7 @@ FAILURE_NAMES = (
     "F_z",
     "spin rate",
     "seat acceleration",
+    "chassis tilt (beyond 80 deg: rolled over; nothing but the tyres holds the body up)",
 )
 
 
@@ -394,6 +397,13 @@ def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: t
     )
 
 
+@njit(cache=True, inline="always")
+def _upright(qpos: np.ndarray, adr: int) -> float:
+    """z component of the chassis' up axis, from the free joint's quaternion (w, x, y, z)."""
+    qx, qy = qpos[adr + 4], qpos[adr + 5]
+    return 1.0 - 2.0 * (qx * qx + qy * qy)
+
+
 @njit(cache=True)
 def check(
     qpos: np.ndarray,
@@ -415,17 +425,25 @@ def check(
     for k in range(sensordata.shape[0]):
         total += sensordata[k]
     fastest = 0.0
+    upright = 1.0
     for i in range(tractor_layout.shape[0]):
         dof = tractor_layout[i, TL_ROOT_DOF]
         for k in range(6):
             fastest = max(fastest, abs(qvel[dof + k]))
+        upright = min(upright, _upright(qpos, tractor_layout[i, TL_ROOT_QPOS]))
     heaviest = 0.0
     spin = 0.0
     for w in range(wheel_out.shape[0]):
         total += wheel_out[w, WO_FX] + wheel_out[w, WO_FY]
         heaviest = max(heaviest, wheel_out[w, WO_FZ])
         spin = max(spin, abs(wheel_out[w, WO_OMEGA]))
-    if math.isfinite(total) and fastest <= MAX_SPEED and heaviest <= MAX_LOAD and spin <= MAX_SPIN:
+    if (
+        math.isfinite(total)
+        and fastest <= MAX_SPEED
+        and heaviest <= MAX_LOAD
+        and spin <= MAX_SPIN
+        and upright >= MIN_UPRIGHT
+    ):
         return -1, -1, -1
     return _find_failure(qpos, qvel, sensordata, tractor_layout, wheel_out)
 
@@ -444,6 +462,8 @@ def _find_failure(
         for k in range(lay[TL_N_QPOS]):
             if not math.isfinite(qpos[lay[TL_ROOT_QPOS] + k]):
                 return i, -1, 0
+        if _upright(qpos, lay[TL_ROOT_QPOS]) < MIN_UPRIGHT:
+            return i, -1, 7
         for k in range(lay[TL_N_DOF]):
             v = qvel[lay[TL_ROOT_DOF] + k]
             if not math.isfinite(v):

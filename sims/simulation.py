@@ -273,10 +273,9 @@ class Simulation:
             z_rear, z_front = ground(rear_xy), ground(front_xy)
             z_left = ground(rear_xy + 0.5 * track * left)
             z_right = ground(rear_xy - 0.5 * track * left)
-            pitch = -math.asin(
-                max(-1.0, min(1.0, ((z_front - front_sink) - (z_rear - rear_sink)) / base))
-            )
-            roll = math.asin(max(-1.0, min(1.0, (z_left - z_right) / track)))
+            # Heights differ along the ground's x and y: the angles are arctangents.
+            pitch = -math.atan(((z_front - front_sink) - (z_rear - rear_sink)) / base)
+            roll = math.atan((z_left - z_right) / track)
             q = np.zeros(4)
             mujoco.mju_euler2Quat(q, np.array([yaw, pitch, roll]), "zyx")
             adr = idx.root_qposadr
