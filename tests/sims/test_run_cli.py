@@ -89,8 +89,10 @@ def test_a_run_that_blows_up_keeps_its_data_and_names_time_wheel_quantity(
     stiff.write_text(text)
     scenario = tmp_path / "stiff-scenario.toml"
     scenario.write_text(
-        f'name = "stiff"\nduration_s = 2\ntimestep_s = 0.01\n[tyres.rear]\nfile = "{stiff}"\n'
+        f'name = "stiff"\nduration_s = 10\ntimestep_s = 0.01\n[tyres.rear]\nfile = "{stiff}"\n'
     )
+    # Explicit tyre springs this stiff are unstable at a 10 ms step (dt * omega_n > 1): the
+    # bouncing grows until a wheel load turns absurd, within a few seconds.
     out = tmp_path / "out"
     code = main(["run", str(scenario), "--out", str(out), "--no-plots"])
     err = capsys.readouterr().err
@@ -102,7 +104,7 @@ def test_a_run_that_blows_up_keeps_its_data_and_names_time_wheel_quantity(
     assert "F_z" in summary["error"]
     _, data = _read_csv(out / "timeseries.csv")
     data = np.atleast_2d(data)
-    assert 1 <= len(data) < 200
+    assert 1 <= len(data) < 1000  # stopped before the 10 s (1000 rows) ran out
 
 
 @pytest.mark.parametrize(
