@@ -403,11 +403,17 @@ def vertical_force(
     ``rotation_angle`` (rad) and ``rotation_rate`` (rad/s) are the wheel's rotation relative to
     its hub, which carries the runout ``e(phi) = e_ro*cos(phi - phi_ro)`` around with it.
     """
-    phase = rotation_angle - p[P_RUNOUT_PHASE]
-    deflection = p[P_UNLOADED_RADIUS] + p[P_RUNOUT_AMPLITUDE] * math.cos(phase) - hub_height
+    runout = p[P_RUNOUT_AMPLITUDE]
+    radius = p[P_UNLOADED_RADIUS]
+    runout_rate = 0.0
+    if runout != 0.0:
+        phase = rotation_angle - p[P_RUNOUT_PHASE]
+        radius += runout * math.cos(phase)
+        runout_rate = -runout * math.sin(phase) * rotation_rate
+    deflection = radius - hub_height
     if deflection <= 0.0:
         return 0.0, 0.0
-    deflection_rate = -hub_height_rate - p[P_RUNOUT_AMPLITUDE] * math.sin(phase) * rotation_rate
+    deflection_rate = runout_rate - hub_height_rate
     load = p[P_CZ] * deflection + p[P_DZ] * deflection_rate
     return max(load, 0.0), deflection
 

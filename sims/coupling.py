@@ -324,7 +324,10 @@ def drivers(
             driver_state[i],
             qpos[qadr],
             qpos[qadr + 1] - lane_y_tractor[i],
-            _yaw_of(qpos, qadr),
+            # Only the path follower needs the yaw angle (an atan2 per tractor and step).
+            _yaw_of(qpos, qadr)
+            if driver_rows[i, drv.D_STEER_KIND] == drv.STEER_LANE_CHANGE
+            else 0.0,
             speed,
             omega_rear,
             cmd,

@@ -30,6 +30,7 @@ from numba import njit
 from sims.errors import UserError
 
 STEER_KINDS = {"none": 0, "step": 1, "ramp": 2, "sine": 3, "lane_change": 4}
+STEER_LANE_CHANGE = STEER_KINDS["lane_change"]
 
 # Driver row columns.
 D_KP = 0  # N m per m/s
