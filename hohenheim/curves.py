@@ -61,20 +61,29 @@ def exponential_inverse(ratio: float, peak: float, shape: float, x_max: float) -
 
 
 @njit(cache=True, inline="always")
+def _bracket(values: np.ndarray, value: float) -> int:
+    """Index ``i`` with ``values[i] <= value < values[i + 1]`` in an increasing array whose
+    first entry is <= value < its last (binary search)."""
+    lo = 0
+    hi = values.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if values[mid] <= value:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, inline="always")
 def table_ratio(x: float, xs: np.ndarray, ratios: np.ndarray) -> float:
     """Force ratio of a dense table at ``x`` (odd extension, held beyond the last point)."""
     ax = abs(x)
     n = xs.shape[0]
     if ax >= xs[n - 1]:
         return math.copysign(ratios[n - 1], x)
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if xs[mid] <= ax:
-            lo = mid
-        else:
-            hi = mid
+    lo = _bracket(xs, ax)
+    hi = lo + 1
     w = (ax - xs[lo]) / (xs[hi] - xs[lo])
     return math.copysign(ratios[lo] + w * (ratios[hi] - ratios[lo]), x)
 
@@ -92,14 +101,8 @@ def table_inverse_slope(
         x = xs[n - 1]
         last_slope = (xs[n - 1] - xs[n - 2]) / (ratios[n - 1] - ratios[n - 2])
         return (x if x < x_max else x_max), last_slope
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ratios[mid] <= q:
-            lo = mid
-        else:
-            hi = mid
+    lo = _bracket(ratios, q)
+    hi = lo + 1
     slope = (xs[hi] - xs[lo]) / (ratios[hi] - ratios[lo])
     x = xs[lo] + (q - ratios[lo]) * slope
     if x >= x_max:

@@ -40,6 +40,9 @@ import numpy as np
 from numba import njit
 
 from hohenheim import curves
+from hohenheim.cache import drop_stale_cache
+
+drop_stale_cache(__file__, [curves.__file__])
 
 # Parameter columns (one row per wheel), SI units.
 P_UNLOADED_RADIUS = 0  # m
@@ -453,6 +456,7 @@ def plain_python() -> Iterator[None]:
         "exponential_inverse_slope",
         "table_inverse",
         "table_inverse_slope",
+        "_bracket",
         "exponential_ratio",
         "table_ratio",
     )

@@ -40,9 +40,17 @@ import numpy as np
 from numba import njit
 
 from hohenheim import kernel as tk
+from hohenheim.cache import drop_stale_cache
 from sims import driver as drv
+from sims import mjc, terrain
 from sims.mjc import call_model_data
 from sims.terrain import footprint_ground
+
+# The coupling inlines the kernel, the curves, the driver and the terrain: recompile when any
+# of them changed.
+drop_stale_cache(
+    __file__, [tk.__file__, tk.curves.__file__, drv.__file__, terrain.__file__, mjc.__file__]
+)
 
 # Per-wheel layout (int64 columns).
 WL_BODY = 0
