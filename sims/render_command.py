@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -263,6 +264,12 @@ def view_command(args: argparse.Namespace) -> int:
                     arrows._add_arrows()
             viewer.sync()
             time.sleep(max(0.0, frame_dt - (time.perf_counter() - wall0 - target)))
+        # Let the viewer's thread finish before the interpreter tears GLFW down at exit
+        # (otherwise the two race and the process can crash on the way out).
+        viewer.close()
+    for thread in threading.enumerate():  # MuJoCo's viewer thread ("... (_launch_internal)")
+        if thread is not threading.current_thread() and "_launch_internal" in thread.name:
+            thread.join(timeout=5.0)
     return 0
 
 

@@ -184,3 +184,29 @@ def test_view_without_a_display_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["view", "runout"]) == 2
     assert "needs a display" in capsys.readouterr().err
+
+
+def test_view_runs_on_a_virtual_display(tmp_path: Path) -> None:
+    """The interactive viewer on Xvfb (installed by .ci/run): it opens, steps the tyre model in
+    real time for the scenario's duration, closes its window and exits cleanly (its thread is
+    joined before GLFW is torn down, which used to crash the process on exit)."""
+    command = [
+        "xvfb-run",
+        "-a",
+        "-s",
+        "-screen 0 1280x1024x24",
+        sys.executable,
+        "-m",
+        "sims",
+        "view",
+        "runout",
+        "--duration-s",
+        "1.5",
+    ]
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MUJOCO_GL")}
+    for _ in range(2):  # twice: the exit race showed up about one run in three
+        result = subprocess.run(
+            command, capture_output=True, text=True, timeout=180, env=env, cwd=tmp_path
+        )
+        assert result.returncode == 0, result.stderr[-2000:]
+        assert "Traceback" not in result.stderr
