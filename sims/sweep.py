@@ -88,10 +88,14 @@ class Point:
 
 
 def parse_speeds(text: str) -> list[float]:
-    """``"10:60:2"`` (start:stop:step, inclusive) or ``"10,20,35"`` -> speeds in km/h."""
+    """``"10:60:2"`` (start:stop:step, inclusive; ``"10:60"`` steps by 1) or ``"10,20,35"``
+    -> speeds in km/h."""
     try:
         if ":" in text:
-            start, stop, step = (float(x) for x in text.split(":"))
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) == 2:
+                parts.append(1.0)
+            start, stop, step = parts
             if step <= 0 or stop < start:
                 raise ValueError
             count = int(math.floor((stop - start) / step + 1e-9)) + 1

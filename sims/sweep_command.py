@@ -32,7 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_scenario_arguments(parser)
     parser.add_argument(
-        "--speeds-kmh", default="10:60:2", help="START:STOP:STEP (inclusive) or a list, km/h"
+        "--speeds-kmh",
+        default="10:60:2",
+        help="START:STOP:STEP (inclusive; START:STOP steps by 1) or a list, km/h",
     )
     parser.add_argument(
         "--vary",

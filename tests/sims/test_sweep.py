@@ -33,6 +33,7 @@ def test_parse_speeds_and_vary() -> None:
     assert parse_speeds("10:20:5") == [10.0, 15.0, 20.0]
     assert parse_speeds("10:60:2")[-1] == 60.0 and len(parse_speeds("10:60:2")) == 26
     assert parse_speeds("12,30") == [12.0, 30.0]
+    assert parse_speeds("20:23") == [20.0, 21.0, 22.0, 23.0]
     for bad in ("10:5:1", "a:b:c", "10:20:0", "100"):
         with pytest.raises(UserError, match="speeds-kmh"):
             parse_speeds(bad)
