@@ -60,7 +60,7 @@ GROUPS = (
 )
 
 #: Modes whose critical runout speeds are predicted.
-CRITICAL_MODES = ("bounce", "pitch")
+CRITICAL_MODES = ("bounce", "pitch", "roll")
 
 
 @dataclass
@@ -413,7 +413,7 @@ def modal_analysis(
     source: Simulation | Scenario | LinearModel, speed: float | None = None, **kwargs: Any
 ) -> Modes:
     """Modes of the tractor in a steady straight run at ``speed`` (m/s; see :func:`linearise`)
-    and the critical runout speeds ``v = 2*pi*r_dyn*f`` of its bounce and pitch modes."""
+    and the critical runout speeds ``v = 2*pi*r_dyn*f`` of its bounce, pitch and roll modes."""
     start = time.perf_counter()
     model = source if isinstance(source, LinearModel) else linearise(source, speed, **kwargs)
     s_all, vec = continuous_eigenvalues(model.A, model.dt)

@@ -155,7 +155,7 @@ def test_cli_writes_modes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert data["speed_kmh"] == pytest.approx(30.0)
     assert len(data["frequencies_hz"]) == len(data["names"]) == len(data["damping_ratios"])
     assert set(data["critical_speeds_kmh"]) == {"front", "rear"}
-    assert set(data["critical_speeds_kmh"]["rear"]) == {"bounce", "pitch"}
+    assert set(data["critical_speeds_kmh"]["rear"]) == {"bounce", "pitch", "roll"}
     printed = capsys.readouterr().out
     assert "bounce" in printed and "critical speeds" in printed
 

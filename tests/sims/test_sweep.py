@@ -166,3 +166,16 @@ def test_in_phase_runout_excites_bounce_and_anti_phase_roll(tmp_path: Path) -> N
     in_phase, anti_phase = (result.results[p.key] for p in points)
     assert in_phase["seat_az_rms"] > 5.0 * anti_phase["seat_az_rms"]
     assert anti_phase["roll_rate_rms"] > 5.0 * in_phase["roll_rate_rms"]
+
+
+def test_anti_phase_rear_runout_peaks_at_the_roll_mode(tmp_path: Path) -> None:
+    """Left/right runout in anti-phase drives roll: the rear wheel-load peak sits at the
+    critical speed the modal analysis predicts for the roll mode, v = 2 pi r_dyn f_roll."""
+    from sims.modes import modal_analysis
+    from sims.scenario import load_scenario
+
+    predicted = modal_analysis(load_scenario("runout"), 45 / 3.6).critical_speeds_kmh
+    points = grid(parse_speeds("42:56:1"), [("tyres.rear.right_phase_offset_deg", [180.0])])
+    result = run_sweep("runout", ["duration_s=12", "settle_s=6"], points, tmp_path, jobs=2)
+    peak = critical_speeds(result)[0]["peaks"]["dlc_rl"]
+    assert peak["critical_speed_kmh"] == pytest.approx(predicted["rear"]["roll"], rel=0.05)
