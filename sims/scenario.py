@@ -297,8 +297,8 @@ class Scenario:
             parking_torque=d["parking_torque_nm"],
         )
 
-    def terrain(self) -> terrain_mod.Terrain:
-        """The terrain in SI units."""
+    def terrain(self, check: bool = True) -> terrain_mod.Terrain:
+        """The terrain in SI units; ``check``: that it is long enough for the run."""
         t = self.values["terrain"]
         grade_x, grade_y = t["grade_percent"] / 100.0, t["cross_grade_percent"] / 100.0
         friction = t["friction_scale"]
@@ -333,7 +333,33 @@ class Scenario:
             raise UserError(str(err)) from None
         if grade_x or grade_y:
             ground = terrain_mod.with_grade(ground, grade_x, grade_y)
+        if check:
+            self.check_reach(ground)
         return ground
+
+    def reach(self) -> float:
+        """How far (m) the tractor's front axle can travel in this run, from the start."""
+        speeds = [abs(self.speed)] + [
+            abs(point[1]) / 3.6
+            for point in self.values["driver"]["speed_profile_kmh"]
+            if isinstance(point, list) and len(point) == 2
+        ]
+        return max(speeds) * self.duration + 3.0  # wheelbase plus a little
+
+    def check_reach(self, ground: terrain_mod.Terrain) -> None:
+        """A road or measured profile must be long enough for the run: past its end the ground
+        is flat, which would quietly end the excitation."""
+        kind = self.values["terrain"]["type"]
+        if kind not in ("iso8608", "profile"):
+            return
+        end = ground.x_extent[1]
+        if self.reach() > end:
+            fix = "terrain.road_length_m" if kind == "iso8608" else "duration_s or speed_kmh"
+            raise UserError(
+                f"{self.source}: the run reaches x = {self.reach():.0f} m ({self['speed_kmh']:g}"
+                f" km/h for {self.duration:g} s) but the {kind} terrain ends at x = {end:.0f} m;"
+                f" raise {fix}"
+            )
 
     def setup(self) -> TractorSetup:
         """The tractor of this scenario."""

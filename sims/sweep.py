@@ -212,9 +212,24 @@ def run_points(
         if len({_batch_signature(scenarios[i]) for i in runnable}) != 1:
             raise UserError("run_points: the points of one batch must share terrain and timing")
         try:
+            ground = first.terrain(check=False)
+        except UserError as err:
+            ground = None
+            for i in runnable:
+                results[i] = {"status": "failed", "error": str(err)}
+            runnable = []
+        for i in list(runnable):
+            try:  # the shared terrain must be long enough for every point's run
+                scenarios[i].check_reach(ground)
+            except UserError as err:
+                results[i] = {"status": "failed", "error": str(err)}
+                runnable.remove(i)
+    if runnable:
+        first = scenarios[runnable[0]]
+        try:
             sim = Simulation(
                 [scenarios[i].setup() for i in runnable],
-                first.terrain(),
+                ground,
                 timestep=first["timestep_s"],
                 footprint_samples=first["footprint_samples"],
             )

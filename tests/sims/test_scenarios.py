@@ -116,3 +116,16 @@ def test_a_folder_named_like_a_shipped_scenario_does_not_hide_it(tmp_path, monke
     (tmp_path / "runout").mkdir()
     monkeypatch.chdir(tmp_path)
     assert load_scenario("runout").source == "sims/scenarios/runout.toml"
+
+
+def test_a_road_shorter_than_the_run_is_an_error_naming_the_key() -> None:
+    """Past the end of a random road the ground is flat: a run must not quietly leave it."""
+    from sims.errors import UserError
+    from sims.scenario import load_scenario
+
+    scenario = load_scenario("rough-road", ["speed_kmh=60", "duration_s=30"])
+    with pytest.raises(UserError, match="road_length_m"):
+        scenario.terrain()
+    # Long enough: 60 km/h for 30 s is 500 m.
+    longer = scenario.with_overrides({"terrain.road_length_m": 600.0})
+    assert longer.terrain().x_extent[1] > longer.reach()
