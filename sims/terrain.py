@@ -418,6 +418,31 @@ def _two_track_grid(
     return -half + k_min * track_width, track_width, np.stack(columns, axis=1)
 
 
+def _two_track_terrain(
+    left: np.ndarray,
+    right: np.ndarray,
+    x0: float,
+    dx: float,
+    track_width: float,
+    lanes_y: tuple[float, float],
+    friction_scale: float,
+    description: str,
+) -> Terrain:
+    """A level terrain from left and right track profiles sampled at ``x0 + i*dx`` (m)."""
+    y0, dy, heights = _two_track_grid(left, right, track_width, lanes_y)
+    return Terrain(
+        grade_x=0.0,
+        grade_y=0.0,
+        x0=x0,
+        y0=y0,
+        dx=dx,
+        dy=dy,
+        heights=heights,
+        friction_scale=friction_scale,
+        description=description,
+    )
+
+
 def _fade_window(x_rel: np.ndarray, total_length: float, fade_length: float) -> np.ndarray:
     """Smooth (1 - cos)/2 fade from 0 to 1 over ``fade_length`` at both ends, 1 between."""
     fade = min(fade_length, 0.25 * total_length)
@@ -486,20 +511,18 @@ def iso8608(
 
     x_rel = np.arange(n_points) * dx
     window = _fade_window(x_rel, x_rel[-1], ROAD_FADE_LENGTH)
-    y0, dy, heights = _two_track_grid(left * window, right * window, track_width, lanes_y)
-    return Terrain(
-        grade_x=0.0,
-        grade_y=0.0,
-        x0=start_x,
-        y0=y0,
-        dx=dx,
-        dy=dy,
-        heights=heights,
-        friction_scale=friction_scale,
-        description=(
-            f"ISO 8608 class {road_class} road, {length_m:g} m, seed {seed}, "
-            f"coherence {coherence:g}"
-        ),
+    description = (
+        f"ISO 8608 class {road_class} road, {length_m:g} m, seed {seed}, coherence {coherence:g}"
+    )
+    return _two_track_terrain(
+        left * window,
+        right * window,
+        start_x,
+        dx,
+        track_width,
+        lanes_y,
+        friction_scale,
+        description,
     )
 
 
@@ -615,17 +638,8 @@ def profile_csv(
         raise TerrainError(f"{path}: dx must be positive, got {spacing}")
     x_first, left = _padded_profile(distance, data[:, 1], spacing, ramp_length)
     _, right = _padded_profile(distance, data[:, 2], spacing, ramp_length)
-    y0, dy, heights = _two_track_grid(left, right, track_width, lanes_y)
-    return Terrain(
-        grade_x=0.0,
-        grade_y=0.0,
-        x0=x_first,
-        y0=y0,
-        dx=spacing,
-        dy=dy,
-        heights=heights,
-        friction_scale=friction_scale,
-        description=f"profile {path.name}",
+    return _two_track_terrain(
+        left, right, x_first, spacing, track_width, lanes_y, friction_scale, f"profile {path.name}"
     )
 
 
