@@ -189,6 +189,8 @@ def tyre_forces(
 ) -> None:
     """Advance every wheel's tyre states once and write its forces into ``xfrc_applied``."""
     friction = header[6]
+    plane = 1.0 / math.sqrt(1.0 + header[0] * header[0] + header[1] * header[1])
+    plane_nx, plane_ny, plane_nz = -header[0] * plane, -header[1] * plane, plane
     for w in range(wheel_layout.shape[0]):
         body = wheel_layout[w, WL_BODY]
         root = wheel_layout[w, WL_ROOT_BODY]
@@ -209,18 +211,17 @@ def tyre_forces(
         heading = math.hypot(ax, ay)
         fwd_x = ay / heading if heading > 0.0 else 1.0
         fwd_y = -ax / heading if heading > 0.0 else 0.0
-        deflection = tyre_state[w, 2]
-        r0 = p[tk.P_UNLOADED_RADIUS]
-        half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
-        half = min(max(half, 0.01), r0)
         if n_samples > 0:
+            deflection = tyre_state[w, 2]
+            r0 = p[tk.P_UNLOADED_RADIUS]
+            half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
+            half = min(max(half, 0.01), r0)
             zg, nx, ny, nz = footprint_ground(
                 header, heights, hx, hy - lane_y[w], fwd_x, fwd_y, half, n_samples
             )
         else:  # a plane (no grid): its height and constant normal
             zg = header[0] * hx + header[1] * (hy - lane_y[w])
-            inv = 1.0 / math.sqrt(1.0 + header[0] * header[0] + header[1] * header[1])
-            nx, ny, nz = -header[0] * inv, -header[1] * inv, inv
+            nx, ny, nz = plane_nx, plane_ny, plane_nz
         # Wheel ground frame.
         ex, ey, ez = _cross(ax, ay, az, nx, ny, nz)
         norm = math.sqrt(ex * ex + ey * ey + ez * ez)
