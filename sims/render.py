@@ -464,9 +464,9 @@ class TractorRenderer:
         if self._font is None:
             self._font = ImageFont.load_default(size=size)
         sim = self.sim
-        acc = sim.seat_acceleration()
+        acc = sim.seat_acceleration
         lines = [
-            (f"t {sim.time:6.2f} s   v {3.6 * sim.speed():5.1f} km/h", (255, 255, 255)),
+            (f"t {sim.time:6.2f} s   v {3.6 * sim.speed:5.1f} km/h", (255, 255, 255)),
             (
                 f"seat a  x {acc[0]:+5.2f}  y {acc[1]:+5.2f}  z {acc[2]:+5.2f} m/s^2",
                 (255, 255, 255),

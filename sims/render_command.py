@@ -136,7 +136,7 @@ def drive_extent(scenario: Scenario, duration: float) -> np.ndarray:
     from sims.simulation import SimulationError
 
     sim = scenario.build()
-    start = sim.position()[:2]
+    start = sim.position[:2]
     try:
         recording = sim.run(duration, record_every=max(1, int(round(0.1 / sim.dt))))
     except SimulationError as err:

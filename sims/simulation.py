@@ -442,12 +442,45 @@ class Simulation:
         """Simulated time (s)."""
         return float(self.data.time)
 
-    def wheel(self, name: str, tractor: int = 0) -> WheelState:
-        """The state of wheel ``name`` (fl, fr, rl, rr) after the last step."""
+    def tractor(self, i: int = 0) -> Tractor:
+        """Read-outs of tractor ``i`` (``sim.tractor(2).wheel("rl").force``)."""
+        if not 0 <= i < self.n_tractors:
+            raise UserError(f"tractor {i}: this simulation has tractors 0 to {self.n_tractors - 1}")
+        return Tractor(self, i)
+
+    # Tractor 0's read-outs, for the common single-tractor case.
+    def wheel(self, name: str) -> WheelState:
+        """Wheel ``name`` (fl, fr, rl, rr) of tractor 0 after the last step."""
+        return self.tractor(0).wheel(name)
+
+    @property
+    def seat_acceleration(self) -> np.ndarray:
+        """Tractor 0's seat acceleration (m/s^2, seat frame, gravity removed)."""
+        return self.tractor(0).seat_acceleration
+
+    @property
+    def speed(self) -> float:
+        """Tractor 0's forward speed (m/s)."""
+        return self.tractor(0).speed
+
+    @property
+    def position(self) -> np.ndarray:
+        """Tractor 0's chassis origin (m, world; below the rear axle centre)."""
+        return self.tractor(0).position
+
+
+@dataclass(frozen=True)
+class Tractor:
+    """Read-outs of one tractor of a :class:`Simulation` after its last step (SI)."""
+
+    sim: Simulation
+    index: int
+
+    def wheel(self, name: str) -> WheelState:
+        """The state of wheel ``name`` (fl, fr, rl, rr)."""
         if name not in WHEELS:
             raise UserError(f"unknown wheel {name!r}: allowed {', '.join(WHEELS)}")
-        w = 4 * tractor + WHEELS.index(name)
-        o = self.wheel_out[w]
+        o = self.sim.wheel_out[4 * self.index + WHEELS.index(name)]
         return WheelState(
             force=o[[cp.WO_FX, cp.WO_FY, cp.WO_FZ]].copy(),
             slip=float(o[cp.WO_SLIP]),
@@ -459,21 +492,24 @@ class Simulation:
             rolling_moment=float(o[cp.WO_M_ROLL]),
         )
 
-    def seat_acceleration(self, tractor: int = 0) -> np.ndarray:
-        """Seat acceleration (m/s^2, seat frame) without gravity, after the last step."""
-        idx = self.indices[tractor]
+    @property
+    def seat_acceleration(self) -> np.ndarray:
+        """Seat acceleration (m/s^2, seat frame) without gravity."""
+        idx = self.sim.indices[self.index]
         adr = idx.seat_accel_adr
-        rot = self.data.xmat[idx.chassis_body].reshape(3, 3)
-        return self.data.sensordata[adr : adr + 3] - self.gravity * rot[2]
+        rot = self.sim.data.xmat[idx.chassis_body].reshape(3, 3)
+        return self.sim.data.sensordata[adr : adr + 3] - self.sim.gravity * rot[2]
 
-    def speed(self, tractor: int = 0) -> float:
+    @property
+    def speed(self) -> float:
         """Forward speed of the chassis (m/s)."""
-        idx = self.indices[tractor]
-        rot = self.data.xmat[idx.chassis_body].reshape(3, 3)
+        idx = self.sim.indices[self.index]
+        rot = self.sim.data.xmat[idx.chassis_body].reshape(3, 3)
         dof = idx.root_dofadr
-        return float(self.data.qvel[dof : dof + 3] @ rot[:, 0])
+        return float(self.sim.data.qvel[dof : dof + 3] @ rot[:, 0])
 
-    def position(self, tractor: int = 0) -> np.ndarray:
+    @property
+    def position(self) -> np.ndarray:
         """Chassis origin (m, world; below the rear axle centre)."""
-        adr = self.indices[tractor].root_qposadr
-        return self.data.qpos[adr : adr + 3].copy()
+        adr = self.sim.indices[self.index].root_qposadr
+        return self.sim.data.qpos[adr : adr + 3].copy()

@@ -44,7 +44,7 @@ def test_static_wheel_loads_sum_to_the_weight(standing: Simulation) -> None:
     assert standing.mass() == pytest.approx(7500.0, rel=0.02)  # the standard tractor
     assert abs(loads.sum() - weight) / weight < 1e-3
     # Still: no horizontal motion left.
-    assert abs(standing.speed()) < 1e-4
+    assert abs(standing.speed) < 1e-4
     # Axle loads follow the lever rule of the COM between the axles (beam on two supports).
     statics = standing.static_wheel_loads()
     np.testing.assert_allclose(loads, statics, rtol=0.01)
