@@ -231,3 +231,19 @@ def test_non_finite_state_stops_the_run_instead_of_a_silent_reset(where: str) ->
     assert "chassis" in message
     assert sim.time == pytest.approx(0.5 + sim.dt)
     assert len(before) == 250
+
+
+def test_tractor_read_outs_of_a_batch() -> None:
+    """``sim.tractor(i)`` reads each tractor of a batch; the plain properties are tractor 0."""
+    from sims.errors import UserError as _UserError
+
+    sim = Simulation([TractorSetup.standard(5.0), TractorSetup.standard(10.0)])
+    sim.run(1.0)
+    assert sim.tractor(0).speed == pytest.approx(5.0, abs=0.05)
+    assert sim.tractor(1).speed == pytest.approx(10.0, abs=0.05)
+    assert sim.speed == sim.tractor(0).speed
+    np.testing.assert_array_equal(sim.wheel("rl").force, sim.tractor(0).wheel("rl").force)
+    assert sim.tractor(1).wheel("rl").force[2] > 0.0
+    assert sim.seat_acceleration.shape == (3,)
+    with pytest.raises(_UserError, match="tractors 0 to 1"):
+        sim.tractor(2)
