@@ -1,7 +1,5 @@
 """Tests for sims.comfort: ISO 2631-1 weightings against Table 3, digital filter, metrics."""
 
-import time
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -112,12 +110,11 @@ def test_low_pass_dropped_near_nyquist_and_filter_still_accurate():
     assert aw == pytest.approx(comfort.weighting_magnitude("Wk", 5.0) / np.sqrt(2.0), rel=0.02)
 
 
-def test_weight_signal_fast_enough_for_60_s_at_500_hz():
+def test_weight_signal_runs_the_compiled_filter():
+    """Speed belongs in the benchmark; here only that the compiled filter is the one used."""
     x = np.random.default_rng(1).standard_normal(int(60.0 / DT))
-    comfort.weight_signal("Wk", x[:100], DT)  # compile / load the numba kernel
-    start = time.perf_counter()
     comfort.weight_signal("Wk", x, DT)
-    assert time.perf_counter() - start < 0.5
+    assert comfort._sosfilt_numba.signatures  # compiled for the call above
 
 
 def test_numba_and_python_filters_agree():
