@@ -99,7 +99,9 @@ WHEEL_STATES = 3
 DRIVER_STATES = 5
 DS_BRAKE = 1
 
-#: Recorded columns per tractor (SI: s, m, rad, m/s, rad/s, m/s^2, N m) ...
+#: Recorded columns per tractor (SI: s, m, rad, m/s, rad/s, m/s^2, N m) ... A row is written
+#: after a step: ``t`` and the pose and velocities are the state after it; tyre forces, driver
+#: commands and the seat sensors are those of the step itself (one step, 2 ms, earlier).
 BASE_COLUMNS = (
     "t",
     "x",
