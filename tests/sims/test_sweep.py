@@ -61,10 +61,13 @@ def test_refine_peak_finds_a_parabola_vertex() -> None:
     assert refine_peak(speeds, speeds) is None  # maximum at the end: no peak
 
 
-def test_a_point_is_the_same_alone_and_in_a_batch() -> None:
+@pytest.mark.parametrize("scenario", ["runout", "braking"])
+def test_a_point_is_the_same_alone_and_in_a_batch(scenario: str) -> None:
+    """Also with brakes: their friction constraints are solved per tractor (MuJoCo's
+    constraint islands), so other tractors in the model do not change a point's numbers."""
     points = [Point(30.0), Point(40.0, ()), Point(50.0)]
-    batch = run_points("runout", SHORT, points)
-    alone = run_points("runout", SHORT, [points[1]])
+    batch = run_points(scenario, SHORT, points)
+    alone = run_points(scenario, SHORT, [points[1]])
     assert batch[1] == alone[0]  # bitwise identical numbers
     assert batch[0]["seat_az_rms"] != batch[1]["seat_az_rms"]
 
