@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         gl_backend()
     from sims.progress import Progress
     from sims.scenario import load_scenario
-    from sims.simulation import SimulationError
+    from sims.simulation import RunInterrupted, SimulationError
     from sims.summary import run_summary
 
     overrides = list(args.overrides)
@@ -92,6 +92,12 @@ def run(args: argparse.Namespace) -> int:
     except SimulationError as err:
         failure = err
         recording = err.recording
+    except RunInterrupted as interrupted:  # Ctrl-C: keep what was simulated, then stop
+        progress.close()
+        if len(interrupted.recording):
+            interrupted.recording.write_csv(out / "timeseries.csv")
+            print(f"interrupted: wrote the {len(interrupted.recording)} rows done so far")
+        raise
     finally:
         progress.close()
     if recording is None or len(recording) == 0:

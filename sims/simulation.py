@@ -49,6 +49,14 @@ class SimulationError(UserError):
         self.recording = recording
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :meth:`Simulation.run`; ``recording`` holds the chunks finished so far."""
+
+    def __init__(self, recording: Recording) -> None:
+        super().__init__("interrupted")
+        self.recording = recording
+
+
 @dataclass(frozen=True)
 class TractorSetup:
     """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI)."""
@@ -423,17 +431,20 @@ class Simulation:
         per_chunk = max(1, int(round(chunk / self.dt)))
         parts: list[np.ndarray] = []
         done_total = 0
-        while done_total < n_total:
-            n = min(per_chunk, n_total - done_total)
-            buffer = np.zeros((n // record_every + 2, self.n_tractors, cp.N_COLUMNS))
-            done, rows = self._advance(n, buffer, record_every, done_total)
-            parts.append(buffer[:rows].copy())
-            done_total += done
-            message = self._failure()
-            if message:
-                raise SimulationError(message, _concat(parts, self.n_tractors))
-            if progress is not None:
-                progress(done_total * self.dt, n_total * self.dt)
+        try:
+            while done_total < n_total:
+                n = min(per_chunk, n_total - done_total)
+                buffer = np.zeros((n // record_every + 2, self.n_tractors, cp.N_COLUMNS))
+                done, rows = self._advance(n, buffer, record_every, done_total)
+                parts.append(buffer[:rows].copy())
+                done_total += done
+                message = self._failure()
+                if message:
+                    raise SimulationError(message, _concat(parts, self.n_tractors))
+                if progress is not None:
+                    progress(done_total * self.dt, n_total * self.dt)
+        except KeyboardInterrupt:
+            raise RunInterrupted(_concat(parts, self.n_tractors)) from None
         return _concat(parts, self.n_tractors)
 
     # ------------------------------------------------------------- read-outs

@@ -134,3 +134,23 @@ def test_run_errors_exit_2_without_traceback(tmp_path: Path, args, words) -> Non
     assert done.stderr.startswith("tractor-sim: error:")
     for word in words:
         assert word in done.stderr
+
+
+def test_ctrl_c_keeps_the_rows_done_so_far(tmp_path: Path, monkeypatch) -> None:
+    """Nothing is lost: an interrupted run writes what it simulated, then exits 130."""
+    from sims import progress
+
+    calls = []
+
+    def interrupt_on_second_chunk(self, done: float, total: float) -> None:
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(progress.Progress, "__call__", interrupt_on_second_chunk)
+    out = tmp_path / "out"
+    code = main(["run", "runout", "--duration-s", "5", "--out", str(out), "--no-plots"])
+    assert code == 130
+    _, data = _read_csv(out / "timeseries.csv")
+    # Two 1 s chunks were simulated (2 ms steps) before the interrupt.
+    assert len(data) == 1000
