@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from sims.mjc import call_model_data, step_addresses
+from sims.mjc import call_model_data, function_address, step_addresses
 from sims.simulation import Simulation, TractorSetup
 from sims.vehicle_model import build_model
 
@@ -35,15 +35,6 @@ DT = 0.002
 def _bare_loop(step: np.uint64, model: np.uint64, data: np.uint64, n: int) -> None:
     for _ in range(n):
         call_model_data(step, model, data)
-
-
-def _mj_step_address() -> int:
-    import ctypes
-
-    from sims.mjc import _library
-
-    library = _library()
-    return int(ctypes.cast(library.mj_step, ctypes.c_void_p).value) if library else 0
 
 
 def measure(variants: dict[str, Callable[[], float]], repeats: int = REPEATS) -> dict[str, float]:
@@ -62,7 +53,7 @@ def coupled_variants(n_tractors: int, steps: int) -> dict[str, Callable[[], floa
     sim = Simulation([TractorSetup.standard(speed=40 / 3.6)] * n_tractors)
     sim.run(1.0)
     bare = mujoco.MjData(sim.model)
-    address = _mj_step_address()
+    address = function_address("mj_step") or 0
 
     def copy_state() -> None:
         bare.qpos[:] = sim.data.qpos

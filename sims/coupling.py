@@ -57,8 +57,7 @@ WL_BODY = 0
 WL_ROOT_BODY = 1
 WL_SPIN_QPOS = 2
 WL_SPIN_DOF = 3
-WL_TRACTOR = 4
-N_WL = 5
+N_WL = 4
 
 # Per-tractor layout (int64 columns).
 TL_CHASSIS = 0
@@ -309,7 +308,6 @@ def drivers(
     qvel: np.ndarray,
     xmat: np.ndarray,
     ctrl: np.ndarray,
-    frictionloss: np.ndarray,
     driver_state: np.ndarray,
     tractor_layout: np.ndarray,
     driver_rows: np.ndarray,
@@ -347,7 +345,8 @@ def drivers(
         ctrl[lay[TL_STEER_ACT + 1]] = cmd[1]
         for k in range(4):
             ctrl[lay[TL_DRIVE_ACT + k]] = cmd[2 + k]
-            frictionloss[lay[TL_SPIN_DOF + k]] = cmd[6 + k]
+            # Brakes act from the next mj_step1 on (MuJoCo builds the friction constraints
+            # there), where restore_brakes writes them into dof_frictionloss from the state.
             driver_state[i, DS_BRAKE + k] = cmd[6 + k]
 
 
@@ -368,7 +367,7 @@ def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: t
     The bundles (tuples, see :func:`advance`): ``mj`` MuJoCo's arrays, ``tyres`` the tyre
     states and parameters, ``fleet`` the drivers' states and layout, ``work`` the outputs.
     """
-    qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc, ctrl, frictionloss, _ = mj
+    qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc, ctrl, _, _ = mj
     tyre_state, wheel_layout, lane_y, params, tables, header, heights, n_samples = tyres
     driver_state, tractor_layout, driver_rows, speed_tables, lane_y_tractor = fleet
     tyre_out, wheel_out, commands = work
@@ -400,7 +399,6 @@ def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: t
         qvel,
         xmat,
         ctrl,
-        frictionloss,
         driver_state,
         tractor_layout,
         driver_rows,

@@ -46,7 +46,6 @@ STEER_DURATION = 10.0  # s, ramp plus hold, the same for every Figure 5 case
 SWEEP_SPEED_KMH = 2.0  # Figure 6: not stated in the paper; the rig speed of Figure 5
 SWEEP_LEAD_IN = 3.0  # s held at -60 % slip before the sweep, so the deflections settle
 #: Quasi-static reference sweep: the same slip range over ~83 m of travel instead of ~3 m.
-#: (At 10 km/h and more, near +-60 % slip, the kernel's forces alternate step to step.)
 STEADY_SPEED_KMH, STEADY_DURATION, STEADY_DT = 5.0, 60.0, 0.002
 
 

@@ -47,15 +47,19 @@ def _library() -> ctypes.CDLL | None:
     return None
 
 
+def function_address(name: str) -> int | None:
+    """Address of MuJoCo's C function ``name`` (e.g. ``"mj_step"``), or None where the library
+    or the function is not found."""
+    library = _library()
+    if library is None:
+        return None
+    address = ctypes.cast(getattr(library, name, None), ctypes.c_void_p).value
+    return int(address) if address else None
+
+
 @functools.cache
 def step_addresses() -> tuple[int, int] | None:
     """Addresses of ``mj_step1`` and ``mj_step2``, or None where the library is not found
     (the simulation then steps from Python, slower but identical)."""
-    library = _library()
-    if library is None:
-        return None
-    step1 = ctypes.cast(library.mj_step1, ctypes.c_void_p).value
-    step2 = ctypes.cast(library.mj_step2, ctypes.c_void_p).value
-    if not step1 or not step2:
-        return None
-    return int(step1), int(step2)
+    step1, step2 = function_address("mj_step1"), function_address("mj_step2")
+    return None if step1 is None or step2 is None else (step1, step2)

@@ -171,7 +171,7 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     if "=" not in text:
         raise UserError(f"--set {text!r}: expected KEY=VALUE, e.g. speed_kmh=30")
     dotted, raw = (part.strip() for part in text.split("=", 1))
-    section, _, key = dotted.rpartition(".")
+    section, key = _split(dotted)
     if section not in SCHEMA or key not in SCHEMA[section]:
         if section in SCHEMA:  # a known section: its keys
             allowed = [f"{section + '.' if section else ''}{k}" for k in SCHEMA[section]]
@@ -193,7 +193,7 @@ class Scenario:
     source: str
 
     def __getitem__(self, dotted: str) -> Any:
-        section, _, key = dotted.rpartition(".")
+        section, key = _split(dotted)
         return self.values[section][key]
 
     @property
@@ -378,6 +378,7 @@ class Scenario:
 
 
 def _split(dotted: str) -> tuple[str, str]:
+    """``"tyres.rear.runout_mm"`` -> ``("tyres.rear", "runout_mm")``; top-level keys: ``""``."""
     section, _, key = dotted.rpartition(".")
     return section, key
 

@@ -179,7 +179,6 @@ class Simulation:
                     int(m.body_rootid[body]),
                     int(idx.spin_qposadr[j]),
                     int(idx.spin_dofadr[j]),
-                    i,
                 )
             lay = self.tractor_layout[i]
             lay[cp.TL_CHASSIS] = idx.chassis_body

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 from pathlib import Path
 from typing import Any
@@ -214,4 +213,4 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> in
     for measure, p in summary.items():
         print(f"  run-up {measure}: peak {p['peak']:.3g} at {p['critical_speed_kmh']:.1f} km/h")
     print(f"  wrote {out / 'runup.csv'}, {out / 'runup.json'}, {plot}")
-    return 0 if math.isfinite(len(rows)) else 1
+    return 0

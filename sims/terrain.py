@@ -380,16 +380,14 @@ def bump(
                 f"lateral_extent must be (y_min, y_max) with y_max > y_min, got {lateral_extent}"
             )
         y0, dy, profile_y = _box_axis(y_min, y_max, resolution)
-    return Terrain(
-        grade_x=0.0,
-        grade_y=0.0,
-        x0=x0,
-        y0=y0,
-        dx=dx,
-        dy=dy,
-        heights=height * np.outer(profile_x, profile_y),
-        friction_scale=friction_scale,
-        description=f"{shape} bump {height:g} m high, {length:g} m long at x={position_x:g} m",
+    return _level_grid(
+        x0,
+        dx,
+        y0,
+        dy,
+        height * np.outer(profile_x, profile_y),
+        friction_scale,
+        f"{shape} bump {height:g} m high, {length:g} m long at x={position_x:g} m",
     )
 
 
@@ -430,6 +428,19 @@ def _two_track_terrain(
 ) -> Terrain:
     """A level terrain from left and right track profiles sampled at ``x0 + i*dx`` (m)."""
     y0, dy, heights = _two_track_grid(left, right, track_width, lanes_y)
+    return _level_grid(x0, dx, y0, dy, heights, friction_scale, description)
+
+
+def _level_grid(
+    x0: float,
+    dx: float,
+    y0: float,
+    dy: float,
+    heights: np.ndarray,
+    friction_scale: float,
+    description: str,
+) -> Terrain:
+    """A height grid on level ground (no grade); origin and spacings in m."""
     return Terrain(
         grade_x=0.0,
         grade_y=0.0,
