@@ -287,7 +287,7 @@ class Simulation:
             mujoco.mju_euler2Quat(q, np.array([yaw, pitch, roll]), "zyx")
             adr = idx.root_qposadr
             y0 = m.qpos0[adr + 1]
-            d.qpos[adr : adr + 3] = (rear_xy[0], y0 + rear_xy[1], z_rear - rear_sink)
+            d.qpos[adr : adr + 3] = (rear_xy[0], y0, z_rear - rear_sink)
             d.qpos[adr + 3 : adr + 7] = q
             v = setup.initial_speed
             dof = idx.root_dofadr
@@ -304,8 +304,9 @@ class Simulation:
             ki = setup.driver.speed_integral_gain
             if ki > 0 and v != 0.0:
                 self.driver_state[i, 0] = math.copysign(0.25 * rr * weight / ki, v)
+        # The brakes of the (reset) state into the model, as before every step.
+        cp.restore_brakes(m.dof_frictionloss, self.driver_state, self.tractor_layout)
         mujoco.mj_forward(m, d)
-        self.model.dof_frictionloss[:] = 0.0
         self.wheel_out[:] = 0.0
         self.status[:] = -1
 
