@@ -197,34 +197,35 @@ def run_points(
     from sims.scenario import load_scenario
     from sims.simulation import Simulation
 
+    def failed(err: Exception) -> dict[str, Any]:
+        return {"status": "failed", "error": str(err)}
+
     base = load_scenario(scenario_ref, base_overrides)
-    scenarios = []
     results: list[dict[str, Any] | None] = [None] * len(points)
+    scenarios = {}  # point index -> its scenario, for the points that can run
     for i, point in enumerate(points):
         try:
-            scenarios.append(base.with_overrides(point.overrides))
+            scenarios[i] = base.with_overrides(point.overrides)
         except UserError as err:
-            scenarios.append(None)
-            results[i] = {"status": "failed", "error": str(err)}
-    runnable = [i for i, s in enumerate(scenarios) if s is not None]
-    if runnable:
-        first = scenarios[runnable[0]]
-        if len({_batch_signature(scenarios[i]) for i in runnable}) != 1:
+            results[i] = failed(err)
+    ground = None
+    if scenarios:
+        if len({_batch_signature(s) for s in scenarios.values()}) != 1:
             raise UserError("run_points: the points of one batch must share terrain and timing")
         try:
-            ground = first.terrain(check=False)
+            ground = next(iter(scenarios.values())).terrain(check=False)
         except UserError as err:
-            ground = None
-            for i in runnable:
-                results[i] = {"status": "failed", "error": str(err)}
-            runnable = []
-        for i in list(runnable):
-            try:  # the shared terrain must be long enough for every point's run
-                scenarios[i].check_reach(ground)
-            except UserError as err:
-                results[i] = {"status": "failed", "error": str(err)}
-                runnable.remove(i)
-    if runnable:
+            for i in scenarios:
+                results[i] = failed(err)
+            scenarios = {}
+    for i in list(scenarios):
+        try:  # the shared terrain must be long enough for every point's run
+            scenarios[i].check_reach(ground)
+        except UserError as err:
+            results[i] = failed(err)
+            del scenarios[i]
+    if scenarios:
+        runnable = list(scenarios)
         first = scenarios[runnable[0]]
         try:
             sim = Simulation(
@@ -241,8 +242,8 @@ def run_points(
                 results[i] = {"status": "ok", "error": "", **metrics}
         except UserError as err:
             if len(runnable) == 1:
-                results[runnable[0]] = {"status": "failed", "error": str(err)}
-            else:
+                results[runnable[0]] = failed(err)
+            else:  # re-run one by one, so only the failing point carries the error
                 for i in runnable:
                     results[i] = run_points(scenario_ref, base_overrides, [points[i]])[0]
     return [
