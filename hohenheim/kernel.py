@@ -353,9 +353,11 @@ def wheel_step(
     scale = grip_scale(force_x, force_y, limit_x, limit_y)
     out[OUT_FX] = scale * force_x
     out[OUT_FY] = scale * force_y
-    fade_omega = ROLLING_RESISTANCE_FADE_SPEED / p[P_ROLLING_RADIUS]
     out[OUT_M_ROLL] = (
-        -p[P_ROLLING_RESISTANCE] * p[P_ROLLING_RADIUS] * load * math.tanh(omega / fade_omega)
+        -p[P_ROLLING_RESISTANCE]
+        * p[P_ROLLING_RADIUS]
+        * load
+        * math.tanh(surface_speed / ROLLING_RESISTANCE_FADE_SPEED)
     )
     out[OUT_SLIP] = drive_x / speed if speed > 0.0 else 0.0
     out[OUT_SLIP_ANGLE] = math.atan2(-v_y, abs(v_x))

@@ -208,11 +208,11 @@ def tyre_forces(
         vx = cvel[body, 3] + cx
         vy = cvel[body, 4] + cy
         vz = cvel[body, 5] + cz
-        # Footprint along the horizontal heading, sized by the last radial deflection.
-        heading = math.hypot(ax, ay)
-        fwd_x = ay / heading if heading > 0.0 else 1.0
-        fwd_y = -ax / heading if heading > 0.0 else 0.0
         if n_samples > 0:
+            # Footprint along the horizontal heading, sized by the last radial deflection.
+            heading = math.hypot(ax, ay)
+            fwd_x = ay / heading if heading > 0.0 else 1.0
+            fwd_y = -ax / heading if heading > 0.0 else 0.0
             deflection = tyre_state[w, 2]
             r0 = p[tk.P_UNLOADED_RADIUS]
             half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
