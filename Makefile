@@ -17,7 +17,7 @@ install-test: $(BIN)/python
 	$(BIN)/pip install -q -e '.[test]'
 
 demo: install
-	$(BIN)/python -m sims.demo --out out
+	$(BIN)/python -m sims.cli.demo --out out
 
 test: install-test
 	$(BIN)/python -m pytest

@@ -16,7 +16,9 @@ import time
 from pathlib import Path
 
 from bench.tractor_bench import DT, coupled_variants, measure
-from sims.sweep import grid, parse_speeds, run_sweep
+from sims.analysis.grid import grid
+from sims.analysis.sweep import run_sweep
+from sims.cli.arguments import parse_speeds
 
 TITLE = "batched tractors and sweeps"
 BATCH = 32

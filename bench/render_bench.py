@@ -20,9 +20,10 @@ CASES = ("runout", "rough-road")
 
 def run() -> None:
     """Print the wall time per share for each case."""
-    from sims.render import RenderOptions, gl_backend
-    from sims.render_command import render_scenario
     from sims.scenario import load_scenario
+    from sims.viz.gl import gl_backend
+    from sims.viz.renderer import RenderOptions
+    from sims.viz.scenario_video import render_scenario
 
     backend = gl_backend()
     options = RenderOptions(width=640, height=480, fps=30.0)
@@ -33,7 +34,7 @@ def run() -> None:
         for name in CASES:
             scenario = load_scenario(name, [f"duration_s={DURATION}"])
             start = time.perf_counter()
-            times = render_scenario(scenario, Path(folder) / f"{name}.mp4", options, progress=False)
+            times = render_scenario(scenario, Path(folder) / f"{name}.mp4", options, progress=None)
             total = time.perf_counter() - start
             setup = total - times.physics - times.rendering
             row = (times.physics, times.scene, times.gl, times.overlay, times.encode, setup)

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from hohenheim.curves import TabulatedCurve
+from hohenheim.datafiles import read_toml, shipped_files
 
 
 class ParameterError(ValueError):
@@ -245,42 +244,6 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
     if not isinstance(name, str):
         raise ParameterError(f"{source}: name must be a string")
     return TyreParams(name=name, source=source, **groups)
-
-
-def shipped_files(package: str, folder: str) -> list[str]:
-    """Names (without ``.toml``) of the TOML files shipped in ``package/folder``."""
-    root = resources.files(package) / folder
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
-
-
-def read_toml(
-    name_or_path: str | Path, package: str, folder: str, kind: str, error: type[Exception]
-) -> tuple[dict[str, Any], str]:
-    """Parsed TOML and its source name: a file by path, or a file shipped in
-    ``package/folder`` by name. Problems raise ``error`` naming the file (``kind`` says what
-    it is, e.g. "tyre")."""
-    candidate = Path(name_or_path)
-    # A path: anything ending in .toml or naming a file (a folder called like a shipped file,
-    # e.g. an output folder "runout", does not hide the shipped one).
-    if candidate.suffix == ".toml" or candidate.is_file():
-        source = str(candidate)
-        try:
-            text = candidate.read_text()
-        except OSError as err:
-            raise error(f"{source}: cannot read {kind} file ({err.strerror})") from None
-    else:
-        resource = resources.files(package) / folder / f"{name_or_path}.toml"
-        if not resource.is_file():
-            raise error(
-                f"unknown {kind} '{name_or_path}': not a file, and not one of the shipped "
-                f"{kind}s ({', '.join(shipped_files(package, folder))})"
-            )
-        source = f"{package}/{folder}/{name_or_path}.toml"
-        text = resource.read_text()
-    try:
-        return tomllib.loads(text), source
-    except tomllib.TOMLDecodeError as err:
-        raise error(f"{source}: not valid TOML ({err})") from None
 
 
 def shipped_tyres() -> list[str]:

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from hohenheim import ParameterError, load_tyre
-from hohenheim.params import read_toml, shipped_files
+from hohenheim.datafiles import read_toml, shipped_files
 from sims import terrain as terrain_mod
 from sims.driver import STEER_KINDS, DriverConfig
 from sims.errors import UserError

@@ -1,11 +1,11 @@
-"""Tests for sims.comfort: ISO 2631-1 weightings against Table 3, digital filter, metrics."""
+"""ISO 2631-1 comfort: weightings against Table 3, the digital filter, the metrics."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sims import comfort
+from sims.analysis import comfort
 
 DT = 0.002  # s, 500 Hz
 

@@ -1,4 +1,4 @@
-"""Modal analysis (sims.modes): bounce/pitch against the 2-DOF oracle, critical speeds, CLI."""
+"""Modal analysis: bounce/pitch against the 2-DOF oracle, critical speeds, CLI."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hohenheim import load_tyre
-from sims import modes as md
+from sims.analysis import modes as md
 from sims.cli import main
 from sims.scenario import load_scenario
 from sims.simulation import FRONT_TYRE, REAR_TYRE, Simulation, TractorSetup

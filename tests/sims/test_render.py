@@ -17,9 +17,9 @@ W, H, FPS, DURATION = 160, 120, 10.0, 1.0
 
 def test_headless_opengl_is_available() -> None:
     """CI installs EGL and OSMesa (.ci/run); without them every render test below fails."""
-    from sims import render
+    from sims.viz import gl
 
-    assert render.gl_backend() in ("egl", "osmesa")
+    assert gl.gl_backend() in ("egl", "osmesa")
 
 
 def _scenario(**overrides: object):
@@ -30,8 +30,9 @@ def _scenario(**overrides: object):
 
 
 def _frames(scenario, camera: str = "chase", region=None, **options) -> np.ndarray:
-    from sims.render import RenderOptions, TractorRenderer, drive_region, frames
-    from sims.render_command import drive_extent
+    from sims.viz.renderer import RenderOptions, TractorRenderer, frames
+    from sims.viz.scenario_video import drive_extent
+    from sims.viz.scene import drive_region
 
     opts = RenderOptions(**{"width": W, "height": H, "fps": FPS, "camera": camera, **options})
     region = region or drive_region(drive_extent(scenario, scenario.duration))
@@ -68,11 +69,11 @@ def test_mp4_is_readable_with_fps_times_duration_frames(tmp_path: Path, capsys) 
 def test_gif_option(tmp_path: Path) -> None:
     import imageio.v3 as iio
 
-    from sims.render import RenderOptions
-    from sims.render_command import render_scenario
+    from sims.viz.renderer import RenderOptions
+    from sims.viz.scenario_video import render_scenario
 
     out = tmp_path / "v.gif"
-    render_scenario(_scenario(duration_s=0.5), out, RenderOptions(W, H, fps=FPS), progress=False)
+    render_scenario(_scenario(duration_s=0.5), out, RenderOptions(W, H, fps=FPS), progress=None)
     assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert iio.imread(out, index=None).shape[0] == 5
 
@@ -108,8 +109,9 @@ def test_tractor_stays_centred_over_100_m() -> None:
 
 def test_the_ground_alone_has_no_paint() -> None:
     """Negative control for the centring check: without the tractor's geoms, no paint."""
-    from sims.render import RenderOptions, TractorRenderer, drive_region
-    from sims.render_command import drive_extent
+    from sims.viz.renderer import RenderOptions, TractorRenderer
+    from sims.viz.scenario_video import drive_extent
+    from sims.viz.scene import drive_region
 
     scenario = _scenario()
     region = drive_region(drive_extent(scenario, scenario.duration))
@@ -133,7 +135,7 @@ def test_other_cameras_and_slow_motion() -> None:
 
 def test_terrain_is_the_tyres_terrain() -> None:
     """Heightfield tiles sample the simulation's own terrain (a bump shows; flat has none)."""
-    from sims.render import render_model
+    from sims.viz.scene import render_model
 
     bump = _scenario(**{"terrain.type": "bump", "terrain.bump_height_m": 0.1}).terrain()
     model, tiles = render_model(bump, (-10.0, 40.0), (-8.0, 8.0), W, H)
@@ -160,16 +162,16 @@ def test_no_usable_gl_is_a_clear_error_without_traceback(tmp_path: Path) -> None
 
 
 def test_every_backend_failing_names_the_packages(monkeypatch: pytest.MonkeyPatch) -> None:
-    from sims import render
+    from sims.viz import gl
 
-    monkeypatch.setattr(render, "_backend", None)
-    monkeypatch.setattr(render, "probe_backend", lambda b, timeout=0: f"{b}: missing")
+    monkeypatch.setattr(gl, "_backend", None)
+    monkeypatch.setattr(gl, "probe_backend", lambda b, timeout=0: f"{b}: missing")
     with pytest.raises(UserError, match="libegl1 libgl1 libegl-mesa0.*libosmesa6"):
-        render.gl_backend(("egl", "osmesa"))
+        gl.gl_backend(("egl", "osmesa"))
 
 
 def test_bad_options_are_user_errors() -> None:
-    from sims.render import RenderOptions
+    from sims.viz.renderer import RenderOptions
 
     with pytest.raises(UserError, match="even"):
         RenderOptions(width=161).check()

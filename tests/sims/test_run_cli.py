@@ -138,7 +138,7 @@ def test_run_errors_exit_2_without_traceback(tmp_path: Path, args, words) -> Non
 
 def test_ctrl_c_keeps_the_rows_done_so_far(tmp_path: Path, monkeypatch) -> None:
     """Nothing is lost: an interrupted run writes what it simulated, then exits 130."""
-    from sims import progress
+    from sims.cli import progress
 
     calls = []
 

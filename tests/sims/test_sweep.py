@@ -11,18 +11,12 @@ import numpy as np
 import pytest
 
 from hohenheim import load_tyre
+from sims.analysis.grid import Point, grid
+from sims.analysis.peaks import critical_speeds, refine_peak
+from sims.analysis.sweep import run_points, run_sweep
+from sims.analysis.sweep_files import read_csv
+from sims.cli.arguments import parse_speeds, parse_vary
 from sims.errors import UserError
-from sims.sweep import (
-    Point,
-    critical_speeds,
-    grid,
-    parse_speeds,
-    parse_vary,
-    read_csv,
-    refine_peak,
-    run_points,
-    run_sweep,
-)
 from sims.vehicle_model import build_model, tractor_index
 
 #: Short points: settle 4 s, analyse 4 s (the bounce mode's decay time is about 1.4 s).
@@ -174,7 +168,7 @@ def test_in_phase_runout_excites_bounce_and_anti_phase_roll(tmp_path: Path) -> N
 def test_anti_phase_rear_runout_peaks_at_the_roll_mode(tmp_path: Path) -> None:
     """Left/right runout in anti-phase drives roll: the rear wheel-load peak sits at the
     critical speed the modal analysis predicts for the roll mode, v = 2 pi r_dyn f_roll."""
-    from sims.modes import modal_analysis
+    from sims.analysis.modes import modal_analysis
     from sims.scenario import load_scenario
 
     predicted = modal_analysis(load_scenario("runout"), 45 / 3.6).critical_speeds_kmh

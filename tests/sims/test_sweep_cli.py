@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from sims.analysis.sweep_files import read_csv
 from sims.cli import main
-from sims.sweep import read_csv
 
 SHORT = ["--set", "duration_s=8", "--set", "settle_s=4"]
 

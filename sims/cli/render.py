@@ -4,7 +4,7 @@
 the terrain the tyres see, the tyre forces as arrows at the contact points (F_x red, F_y green,
 F_z blue, 1 m per 20 kN), and a readout of time, speed and seat acceleration. ``--still
 FILE.png --still-at-s T`` saves the single frame at T s instead (or as well). OpenGL: EGL, else
-OSMesa (see :mod:`sims.render`).
+OSMesa (see :mod:`sims.viz.gl`).
 
 ``view`` opens MuJoCo's interactive viewer with the tyre model running in real time (needs a
 display).
@@ -20,14 +20,11 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sims.cli.arguments import add_scenario_arguments, scenario_from_args
 from sims.errors import UserError
-from sims.run_command import add_scenario_arguments
 
 if TYPE_CHECKING:
-    import numpy as np
-
-    from sims.render import FrameTimes, RenderOptions
-    from sims.scenario import Scenario
+    from sims.viz.renderer import RenderOptions
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -79,7 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _options(args: argparse.Namespace) -> RenderOptions:
-    from sims.render import RenderOptions
+    from sims.viz.renderer import RenderOptions
 
     options = RenderOptions(
         width=args.width,
@@ -96,18 +93,9 @@ def _options(args: argparse.Namespace) -> RenderOptions:
     return options
 
 
-def _scenario(args: argparse.Namespace) -> Scenario:
-    from sims.scenario import load_scenario
-
-    overrides = list(args.overrides)
-    if args.duration_s is not None:
-        overrides.append(f"duration_s={args.duration_s}")
-    return load_scenario(args.scenario, overrides)
-
-
 def run(args: argparse.Namespace) -> int:
     """The ``render`` command."""
-    from sims.render import gl_backend
+    from sims.viz.gl import gl_backend
 
     if args.out is None and args.still is None:
         raise UserError("render: give --out FILE.mp4 (or .gif) and/or --still FILE.png")
@@ -115,9 +103,19 @@ def run(args: argparse.Namespace) -> int:
         if path is not None and path.suffix.lower() not in suffixes:
             raise UserError(f"{path}: the file name must end in {' or '.join(suffixes)}")
     gl_backend()  # before MuJoCo is imported: it reads MUJOCO_GL once
+    from sims.cli.progress import Progress
+    from sims.viz.scenario_video import render_scenario
+
     options = _options(args)
-    scenario = _scenario(args)
-    times = render_scenario(scenario, args.out, options, still=args.still, still_at=args.still_at_s)
+    scenario = scenario_from_args(args)
+    bar = Progress(f"render {scenario.name}", unit="s simulated") if args.out else None
+    try:
+        times = render_scenario(
+            scenario, args.out, options, still=args.still, still_at=args.still_at_s, progress=bar
+        )
+    finally:
+        if bar is not None:
+            bar.close()
     if args.out is not None:
         print(
             f"{scenario.name}: {times.frames} frames ({options.width}x{options.height}, "
@@ -127,81 +125,6 @@ def run(args: argparse.Namespace) -> int:
     if args.still is not None:
         print(f"  still -> {args.still}")
     return 0
-
-
-def drive_extent(scenario: Scenario, duration: float) -> np.ndarray:
-    """Chassis (x, y) positions (m) over a quick run of the scenario, for the terrain region."""
-    import numpy as np
-
-    from sims.simulation import SimulationError
-
-    sim = scenario.build()
-    start = sim.position[:2]
-    try:
-        recording = sim.run(duration, record_every=max(1, int(round(0.1 / sim.dt))))
-    except SimulationError as err:
-        recording = err.recording
-    xy = [start[None, :]]
-    if recording is not None and len(recording):
-        columns = recording.tractor(0)
-        xy.append(np.stack([columns["x"], columns["y"]], axis=1))
-    return np.concatenate(xy)
-
-
-def render_scenario(
-    scenario: Scenario,
-    path: str | os.PathLike | None,
-    options: RenderOptions | None = None,
-    still: str | os.PathLike | None = None,
-    still_at: float | None = None,
-    progress: bool = True,
-) -> FrameTimes:
-    """Render ``scenario`` to the video ``path`` (.mp4/.gif) and/or one PNG ``still`` at
-    ``still_at`` s (default: the last frame); returns the wall times per share."""
-    from sims.progress import Progress
-    from sims.render import RenderOptions, TractorRenderer, VideoWriter, drive_region, frames
-
-    options = options or RenderOptions()
-    options.check()
-    duration = scenario.duration
-    region = drive_region(drive_extent(scenario, duration))
-    sim = scenario.build()
-    frame_dt = 1.0 / (options.fps * options.slow_motion)
-    still_frame = None
-    if still is not None:
-        still_at = duration - frame_dt if still_at is None else still_at
-        if not 0.0 <= still_at <= duration:
-            raise UserError(f"--still-at-s {still_at:g}: allowed 0 to {duration:g} s")
-        still_frame = int(round(still_at / frame_dt))
-    with TractorRenderer(sim, *region, options) as renderer:
-        if path is None:  # the still alone: no frames in between
-            sim.step(int(round(still_frame * frame_dt / sim.dt)))
-            _save_png(renderer.render(), still)
-            return renderer.times
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        bar = Progress(f"render {scenario.name}", unit="s simulated") if progress else None
-        writer = VideoWriter(path, options.fps, (options.width, options.height))
-        try:
-            for k, frame in enumerate(frames(renderer, duration, bar)):
-                start = time.perf_counter()
-                writer.write(frame)
-                if k == still_frame:
-                    _save_png(frame, still)
-                renderer.times.encode += time.perf_counter() - start
-            start = time.perf_counter()
-        finally:
-            writer.close()
-            if bar is not None:
-                bar.close()
-        renderer.times.encode += time.perf_counter() - start
-        return renderer.times
-
-
-def _save_png(frame: np.ndarray, path: str | os.PathLike) -> None:
-    import imageio.v3 as iio
-
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(path, frame)
 
 
 # ------------------------------------------------------------------------------------- viewer
@@ -222,21 +145,16 @@ def view_command(args: argparse.Namespace) -> int:
     import mujoco
     import mujoco.viewer
 
-    from sims.render import RenderOptions, TractorRenderer, render_model
+    from sims.viz.arrows import ForceArrows
+    from sims.viz.scenario_video import drive_region_for
+    from sims.viz.scene import render_model
 
-    scenario = _scenario(args)
+    scenario = scenario_from_args(args)
     region = drive_region_for(scenario)
     sim = scenario.build()
     model, tiles = render_model(sim.terrain, *region, 1280, 720)
     data = mujoco.MjData(model)
-    # The arrows reuse the renderer's scene code without its GL context.
-    arrows = TractorRenderer.__new__(TractorRenderer)
-    arrows.sim, arrows.model, arrows.data = sim, model, data
-    arrows.options = RenderOptions(arrows=not args.no_arrows)
-    from sims.vehicle_model import tractor_index
-
-    arrows._index = tractor_index(model)
-    arrows._half_widths = model.geom_size[arrows._index.tyre_geom_ids, 1].copy()
+    arrows = ForceArrows(sim, model, data)
     try:
         handle = mujoco.viewer.launch_passive(model, data)
     except Exception as err:  # GLFW reports a missing display in several ways
@@ -257,11 +175,10 @@ def view_command(args: argparse.Namespace) -> int:
                 data.qvel[:] = sim.data.qvel
                 data.time = sim.time
                 mujoco.mj_fwdPosition(model, data)
-                tiles.show_near(model, data.subtree_com[arrows._index.chassis_body, :2])
+                tiles.show_near(model, data.subtree_com[arrows.index.chassis_body, :2])
                 viewer.user_scn.ngeom = 0
-                if arrows.options.arrows:
-                    arrows.scene = viewer.user_scn
-                    arrows._add_arrows()
+                if not args.no_arrows:
+                    arrows.add_to(viewer.user_scn)
             viewer.sync()
             time.sleep(max(0.0, frame_dt - (time.perf_counter() - wall0 - target)))
         # Let the viewer's thread finish before the interpreter tears GLFW down at exit
@@ -271,28 +188,3 @@ def view_command(args: argparse.Namespace) -> int:
         if thread is not threading.current_thread() and "_launch_internal" in thread.name:
             thread.join(timeout=5.0)
     return 0
-
-
-def drive_region_for(scenario: Scenario) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The ground region (m) the scenario's tractor drives over, with margins."""
-    from sims.render import drive_region
-
-    return drive_region(drive_extent(scenario, scenario.duration))
-
-
-def demo_video(out_root: Path) -> None:
-    """Demo step: 6 s of the runout scenario at 40 km/h (the critical speed) as an MP4 and a
-    PNG still, 480x360, under ``out_root/video``."""
-    from sims.render import RenderOptions
-    from sims.scenario import load_scenario
-
-    out = Path(out_root) / "video"
-    scenario = load_scenario("runout", ["duration_s=6", "speed_kmh=40"])
-    options = RenderOptions(width=480, height=360, fps=30.0)
-    video, still = out / "runout.mp4", out / "runout.png"
-    times = render_scenario(scenario, video, options, still=still, still_at=4.0)
-    print(
-        f"  runout at 40 km/h, 5 mm rear runout: {times.frames} frames "
-        f"{options.width}x{options.height} (physics {times.physics:.1f} s, rendering "
-        f"{times.rendering:.1f} s) -> {video}, still -> {still}"
-    )

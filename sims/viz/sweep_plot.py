@@ -28,7 +28,7 @@ def plot_resonance(
     result: Any, peaks: list[dict[str, Any]], predicted: dict | None, path: Path, title: str
 ) -> Path:
     """Measures over speed, one curve per combination, peaks marked, modal predictions."""
-    from sims.sweep import combinations
+    from sims.analysis.grid import combinations
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
     for (values, points), entry in zip(combinations(result), peaks, strict=True):

@@ -14,7 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
-from sims.run_command import add_scenario_arguments
+from sims.cli.arguments import add_scenario_arguments
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,12 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_scenario_arguments(parser)
-    for action in parser._actions:
-        if action.dest == "scenario":
-            action.nargs = "?"
-            action.default = "runout"
-            action.help += " (default: runout)"
+    add_scenario_arguments(parser, default="runout")
     parser.add_argument("--out", type=Path, default=None, help="output folder (out/modes/<name>)")
     parser.add_argument(
         "--speed-kmh", type=float, default=None, help="speed of the straight run (scenario's)"
@@ -40,7 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the modal analysis and write ``modes.json``."""
-    from sims.modes import modal_analysis
+    from sims.analysis.modes import modal_analysis
     from sims.scenario import load_scenario
 
     overrides = list(args.overrides)

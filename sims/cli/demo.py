@@ -1,4 +1,4 @@
-"""``python -m sims.demo --out out``: the project's demonstration (``make demo``).
+"""``python -m sims.cli.demo --out out``: the project's demonstration (``make demo``).
 
 The demo is a list of steps (:data:`STEPS`); each is a function ``(out_root: Path) -> None``
 that writes under ``out_root/<its name>/`` and prints where its files went and the key
@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig
+from sims.analysis.rig_summary import summarise_steer, summarise_sweep
+from sims.cli.rig import KMH
 from sims.errors import UserError
-from sims.render_command import demo_video
-from sims.rig_command import KMH, summarise_steer, summarise_sweep
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ def _write(result: rig.RigResult, folder: Path) -> Path:
 
 def rig_paper_manoeuvres(out_root: Path) -> None:
     """Figures 5 and 6 of the paper on the virtual single wheel tester."""
-    from sims.rig_plots import plot_figure5, plot_figure6
+    from sims.viz.rig_plot import plot_figure5, plot_figure6
 
     out = out_root / "rig"
     tyre = load_tyre(TYRE)
@@ -177,6 +177,33 @@ def runout_sweep(out_root: Path) -> None:
     _cli(["sweep", "runout", "--speeds-kmh", "10:60:2", "--out", str(out_root / "sweep")])
 
 
+def demo_video(out_root: Path) -> None:
+    """6 s of the runout scenario at 40 km/h (the critical speed) as an MP4 and a PNG still,
+    480x360, under ``out_root/video``."""
+    from sims.viz.gl import gl_backend
+
+    gl_backend()  # before MuJoCo is imported where this step runs first
+    from sims.cli.progress import Progress
+    from sims.scenario import load_scenario
+    from sims.viz.renderer import RenderOptions
+    from sims.viz.scenario_video import render_scenario
+
+    out = Path(out_root) / "video"
+    scenario = load_scenario("runout", ["duration_s=6", "speed_kmh=40"])
+    options = RenderOptions(width=480, height=360, fps=30.0)
+    video, still = out / "runout.mp4", out / "runout.png"
+    bar = Progress(f"render {scenario.name}", unit="s simulated")
+    try:
+        times = render_scenario(scenario, video, options, still=still, still_at=4.0, progress=bar)
+    finally:
+        bar.close()
+    print(
+        f"  runout at 40 km/h, 5 mm rear runout: {times.frames} frames "
+        f"{options.width}x{options.height} (physics {times.physics:.1f} s, rendering "
+        f"{times.rendering:.1f} s) -> {video}, still -> {still}"
+    )
+
+
 #: The demo's steps, run in order.
 STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
@@ -188,7 +215,9 @@ STEPS: list[Step] = [
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo steps; returns the exit code."""
-    parser = argparse.ArgumentParser(prog="python -m sims.demo", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m sims.cli.demo", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--out", default="out", metavar="DIR", help="output root (created)")
     parser.add_argument(
         "--only",

@@ -14,25 +14,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from sims.cli.arguments import add_scenario_arguments
 from sims.errors import UserError
-
-
-def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    """The scenario argument and ``--set`` overrides (shared by run, render, sweep, modes)."""
-    parser.add_argument(
-        "scenario",
-        help="a shipped scenario (runout, step-steer, lane-change, braking, rough-road, bump, "
-        "parked-slope) or a path to a scenario TOML file",
-    )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set speed_kmh=30 --set tyres.rear.runout_mm=3 "
-        "(units as in the key name: km/h, mm, deg, s, m)",
-    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -64,13 +47,13 @@ def _json_ready(value: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
     if args.video is not None:  # choose the GL backend before MuJoCo is imported
-        from sims.render import gl_backend
+        from sims.viz.gl import gl_backend
 
         gl_backend()
-    from sims.progress import Progress
+    from sims.analysis.metrics import run_summary
+    from sims.cli.progress import Progress
     from sims.scenario import load_scenario
     from sims.simulation import RunInterrupted, SimulationError
-    from sims.summary import run_summary
 
     overrides = list(args.overrides)
     if args.duration_s is not None:
@@ -79,9 +62,9 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / "run" / scenario.name
     out.mkdir(parents=True, exist_ok=True)
     if args.video is not None:
-        from sims.render_command import render_scenario
+        from sims.viz.scenario_video import render_scenario
 
-        render_scenario(scenario, args.video)
+        render_scenario(scenario, args.video, progress=Progress("render", unit="s simulated"))
     sim = scenario.build()
     progress = Progress(f"{scenario.name}", unit="s simulated")
     failure: SimulationError | None = None
@@ -114,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
     plots = []
     if not args.no_plots:
-        from sims.run_plots import plot_run
+        from sims.viz.run_plot import plot_run
 
         plots = plot_run(columns, f"{scenario.name}: {scenario['description']}", out)
     duration, mass = summary["duration_s"], summary["mass_kg"]

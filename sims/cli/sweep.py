@@ -17,8 +17,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from sims.cli.arguments import add_scenario_arguments
 from sims.errors import UserError
-from sims.run_command import add_scenario_arguments
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--jobs", type=int, default=os.cpu_count() or 1, help="local processes (default: all)"
     )
     parser.add_argument("--scheduler", default=None, help="Dask scheduler, tcp://HOST:PORT")
-    parser.add_argument("--batch", type=int, default=None, help="tractors per model (<= 32)")
+    parser.add_argument("--batch", type=int, default=None, help="tractors per model (at most 32)")
     parser.add_argument("--resume", action="store_true", help="skip points already finished")
     parser.add_argument("--settle-s", type=float, default=None, help="override settle_s")
     parser.add_argument("--window-s", type=float, default=None, help="analysis window, s")
@@ -76,7 +76,7 @@ def _base_overrides(args: argparse.Namespace, scenario: Any) -> list[str]:
 def modal_predictions(scenario: Any, speed: float) -> dict[str, Any] | None:
     """Critical speeds (km/h) predicted by the modal analysis, or None if it fails."""
     try:
-        from sims.modes import modal_analysis
+        from sims.analysis.modes import modal_analysis
     except ImportError:
         return None
     try:
@@ -89,15 +89,18 @@ def modal_predictions(scenario: Any, speed: float) -> dict[str, Any] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep (or the run-up) and write its outputs."""
-    from sims.progress import Progress
+    from sims.analysis.grid import grid
+    from sims.analysis.peaks import critical_speeds
+    from sims.analysis.sweep import MAX_BATCH, run_sweep
+    from sims.cli.arguments import parse_speeds, parse_vary
+    from sims.cli.progress import Progress
     from sims.scenario import load_scenario
-    from sims.sweep import critical_speeds, grid, parse_speeds, parse_vary, run_sweep
 
     scenario = load_scenario(args.scenario, args.overrides)
     if args.jobs < 1:
         raise UserError(f"--jobs = {args.jobs}: must be >= 1")
-    if args.batch is not None and not 1 <= args.batch <= 32:
-        raise UserError(f"--batch = {args.batch}: allowed 1 to 32")
+    if args.batch is not None and not 1 <= args.batch <= MAX_BATCH:
+        raise UserError(f"--batch = {args.batch}: allowed 1 to {MAX_BATCH}")
     speeds = parse_speeds(args.speeds_kmh)
     varies = [parse_vary(v) for v in args.vary]
     overrides = _base_overrides(args, scenario)
@@ -141,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         summary["combinations"] = peaks
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
-    from sims.sweep_plots import plot_resonance
+    from sims.viz.sweep_plot import plot_resonance
 
     plot = plot_resonance(result, peaks, predicted, out / "resonance.png", scenario.name)
     print(f"sweep {scenario.name}: {len(points)} points ({len(failed)} failed) -> {out}")
@@ -166,8 +169,10 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> in
     """One slow acceleration through the range; windowed RMS against speed."""
     import numpy as np
 
-    from sims.progress import Progress
-    from sims.sweep import point_metrics, refine_peak, write_atomic
+    from sims.analysis.metrics import point_metrics
+    from sims.analysis.peaks import refine_peak
+    from sims.analysis.sweep_files import write_atomic
+    from sims.cli.progress import Progress
 
     if duration < 10:
         raise UserError(f"--runup-duration-s = {duration:g}: must be >= 10 s")
@@ -207,7 +212,7 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> in
         if peak:
             summary[measure] = {"critical_speed_kmh": peak[0], "peak": peak[1]}
     (out / "runup.json").write_text(json.dumps({"peaks": summary}, indent=2) + "\n")
-    from sims.sweep_plots import plot_runup
+    from sims.viz.sweep_plot import plot_runup
 
     plot = plot_runup(rows, summary, out / "runup.png", scenario.name)
     for measure, p in summary.items():

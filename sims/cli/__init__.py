@@ -24,11 +24,11 @@ PROG = "tractor-sim"
 
 #: Command modules, in the order their commands appear in ``--help``.
 COMMAND_MODULES: list[str] = [
-    "sims.rig_command",
-    "sims.run_command",
-    "sims.modes_command",
-    "sims.sweep_command",
-    "sims.render_command",
+    "sims.cli.rig",
+    "sims.cli.run",
+    "sims.cli.modes",
+    "sims.cli.sweep",
+    "sims.cli.render",
 ]
 
 

@@ -1,0 +1,148 @@
+"""Run and point metrics: one definition of every ride and wheel-load measure (SI units).
+
+A run's ``summary.json`` (:func:`run_summary`) and a sweep point's measures
+(:func:`point_metrics`, :data:`MEASURES`) are computed here, from the recorded columns of one
+tractor over the analysis window ``t >= settle``:
+
+* ``seat_{ax,ay,az}_rms``: r.m.s. of the seat acceleration about its mean (m/s^2);
+* ``seat_{ax,ay,az}_peak``: the largest |seat acceleration| (m/s^2), as recorded;
+* ``{roll,pitch,yaw}_rate_rms``: r.m.s. of the body rates about their mean (rad/s);
+* ISO 2631-1 (:mod:`sims.analysis.comfort`) of the seat acceleration about its mean:
+  ``awx_wd``, ``awy_wd``, ``awz_wk``, ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75);
+* per wheel: dynamic load coefficient ``dlc`` (std of F_z over the static load), minimum and
+  maximum load (N), lift-off fraction (share of samples with F_z <= 0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sims.analysis import comfort
+from sims.vehicle_model import WHEELS
+
+if TYPE_CHECKING:
+    from sims.simulation import Recording, Simulation
+
+SEAT_AXES = ("ax", "ay", "az")
+BODY_RATES = ("roll_rate", "pitch_rate", "yaw_rate")
+#: ISO 2631 measures of the seat, in the order of :data:`MEASURES`.
+COMFORT_MEASURES = ("awz_wk", "awx_wd", "awy_wd", "av_vector_sum", "vdv_z", "vdv_x", "vdv_y")
+#: Shortest analysis window (s) for which the ISO 2631 measures are computed.
+MIN_COMFORT_WINDOW_S = 1.0
+
+#: Measures of a sweep point, in ``sweep.csv`` order after ``speed_kmh`` and the varied keys.
+MEASURES = (
+    "seat_az_rms",
+    "seat_ax_rms",
+    "seat_ay_rms",
+    "seat_az_peak",
+    "seat_ax_peak",
+    "seat_ay_peak",
+    "pitch_rate_rms",
+    "roll_rate_rms",
+    *COMFORT_MEASURES,
+    *(f"dlc_{w}" for w in WHEELS),
+    *(f"fz_min_{w}" for w in WHEELS),
+    *(f"lift_off_{w}" for w in WHEELS),
+)
+#: Measures whose maximum over speed marks a resonance (minimum wheel load is not one).
+PEAK_MEASURES = tuple(m for m in MEASURES if not m.startswith(("fz_min", "lift_off")))
+
+
+def rms_about_mean(values: np.ndarray) -> float:
+    """R.m.s. of ``values`` about their mean; NaN for no values."""
+    if not len(values):
+        return math.nan
+    return float(np.sqrt(np.mean((values - values.mean()) ** 2)))
+
+
+def analysis_window(t: np.ndarray, settle: float) -> np.ndarray:
+    """Mask of the samples at ``t >= settle`` (s); the whole run if fewer than two are left."""
+    window = t >= settle
+    if window.sum() < 2:
+        window = np.ones_like(t, dtype=bool)
+    return window
+
+
+def sample_interval(t: np.ndarray, default: float) -> float:
+    """The recording's sample interval (s): the median step of ``t``, else ``default``."""
+    return float(np.median(np.diff(t))) if len(t) > 1 else default
+
+
+def ride_measures(
+    columns: dict[str, np.ndarray], window: np.ndarray, dt: float
+) -> dict[str, float]:
+    """Seat and body-rate measures over ``window``; ISO 2631 ones when it spans more than
+    :data:`MIN_COMFORT_WINDOW_S` (``dt`` is the sample interval, s)."""
+    out: dict[str, float] = {}
+    seat = {a: columns[f"seat_{a}"][window] for a in SEAT_AXES}
+    for axis, values in seat.items():
+        out[f"seat_{axis}_rms"] = rms_about_mean(values)
+        out[f"seat_{axis}_peak"] = float(np.max(np.abs(values))) if len(values) else math.nan
+    for rate in BODY_RATES:
+        out[f"{rate}_rms"] = rms_about_mean(columns[rate][window])
+    if window.sum() * dt > MIN_COMFORT_WINDOW_S:
+        centred = {a: v - v.mean() for a, v in seat.items()}
+        iso = comfort.seat_comfort(centred["ax"], centred["ay"], centred["az"], dt)
+        out.update({f"iso2631.{k}": float(v) for k, v in iso.items()})
+    return out
+
+
+def wheel_load_measures(
+    columns: dict[str, np.ndarray], window: np.ndarray, static_loads: np.ndarray
+) -> dict[str, dict[str, float]]:
+    """Per wheel: min and max load (N), dynamic load coefficient, lift-off fraction."""
+    loads = {}
+    for j, w in enumerate(WHEELS):
+        fz = columns[f"Fz_{w}"][window]
+        loads[w] = {
+            "min_n": float(fz.min()),
+            "max_n": float(fz.max()),
+            "dynamic_load_coefficient": float(fz.std() / static_loads[j]),
+            "lift_off_fraction": float(np.mean(fz <= 0.0)),
+        }
+    return loads
+
+
+def point_metrics(
+    columns: dict[str, np.ndarray], static_loads: np.ndarray, settle: float
+) -> dict[str, float]:
+    """The :data:`MEASURES` of one sweep point from its columns over ``t >= settle`` (SI)."""
+    window = analysis_window(columns["t"], settle)
+    ride = ride_measures(columns, window, sample_interval(columns["t"], math.nan))
+    out = {m: ride.get(m, ride.get(f"iso2631.{m}", math.nan)) for m in MEASURES[:8]}
+    for m in COMFORT_MEASURES:
+        out[m] = ride.get(f"iso2631.{m}", math.nan)
+    for w, load in wheel_load_measures(columns, window, static_loads).items():
+        out[f"dlc_{w}"] = load["dynamic_load_coefficient"]
+        out[f"fz_min_{w}"] = load["min_n"]
+        out[f"lift_off_{w}"] = load["lift_off_fraction"]
+    return out
+
+
+def run_summary(
+    sim: Simulation, recording: Recording, settle: float, tractor: int = 0
+) -> dict[str, Any]:
+    """The summary of one tractor's run; vibration measures over ``t >= settle`` (s)."""
+    r = recording.tractor(tractor)
+    window = analysis_window(r["t"], settle)
+    static = sim.static_wheel_loads(tractor)
+    out: dict[str, Any] = {
+        "mass_kg": sim.mass(tractor),
+        "weight_n": sim.mass(tractor) * sim.gravity,
+        "static_wheel_load_n": {w: float(static[j]) for j, w in enumerate(WHEELS)},
+        "duration_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
+        "analysis_from_s": float(settle),
+        "final_speed_kmh": float(r["speed"][-1] * 3.6) if len(r["t"]) else math.nan,
+        "distance_m": float(r["x"][-1] - r["x"][0]) if len(r["t"]) else 0.0,
+    }
+    ride = ride_measures(r, window, sample_interval(r["t"], sim.dt))
+    iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}
+    out.update({k: v for k, v in ride.items() if not k.startswith("iso2631.")})
+    if iso:
+        out["iso2631"] = iso
+    out["wheel_loads"] = wheel_load_measures(r, window, static)
+    return out

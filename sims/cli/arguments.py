@@ -1,0 +1,109 @@
+"""Argument helpers shared by the commands: the scenario and its overrides, speed lists, --vary.
+
+Parsing turns command-line text into SI-ready values and raises
+:class:`~sims.errors.UserError` naming the option and the allowed range.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import TYPE_CHECKING, Any
+
+from sims.errors import UserError
+
+if TYPE_CHECKING:
+    from sims.scenario import Scenario
+
+SHIPPED_SCENARIOS_HELP = (
+    "a shipped scenario (runout, step-steer, lane-change, braking, rough-road, bump, "
+    "parked-slope) or a path to a scenario TOML file"
+)
+#: Most speeds one ``--speeds-kmh`` may list.
+MAX_SPEEDS = 10_000
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """The scenario argument and ``--set`` overrides (shared by run, render, sweep, modes).
+
+    With ``default`` the scenario is optional and defaults to that shipped scenario.
+    """
+    if default is None:
+        parser.add_argument("scenario", help=SHIPPED_SCENARIOS_HELP)
+    else:
+        parser.add_argument(
+            "scenario",
+            nargs="?",
+            default=default,
+            help=f"{SHIPPED_SCENARIOS_HELP} (default: {default})",
+        )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set speed_kmh=30 --set tyres.rear.runout_mm=3 "
+        "(units as in the key name: km/h, mm, deg, s, m)",
+    )
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``args.scenario`` with ``--set`` and ``--duration-s`` applied."""
+    from sims.scenario import load_scenario
+
+    overrides = list(args.overrides)
+    if getattr(args, "duration_s", None) is not None:
+        overrides.append(f"duration_s={args.duration_s}")
+    return load_scenario(args.scenario, overrides)
+
+
+def parse_speeds(text: str) -> list[float]:
+    """``"10:60:2"`` (start:stop:step, inclusive; ``"10:60"`` steps by 1) or ``"10,20,35"``
+    -> speeds in km/h."""
+    try:
+        if ":" in text:
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) == 2:
+                parts.append(1.0)
+            start, stop, step = parts
+            if step <= 0 or stop < start:
+                raise ValueError
+            count = int(math.floor((stop - start) / step + 1e-9)) + 1
+            speeds = [round(start + i * step, 9) for i in range(count)]
+        else:
+            speeds = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UserError(
+            f"--speeds-kmh {text!r}: expected START:STOP:STEP (STEP > 0, STOP >= START) or a "
+            "comma-separated list, in km/h"
+        ) from None
+    if not speeds or len(speeds) > MAX_SPEEDS:
+        raise UserError(f"--speeds-kmh {text!r}: needs 1 to {MAX_SPEEDS} speeds")
+    from sims.scenario import SCHEMA
+
+    speed = SCHEMA[""]["speed_kmh"]  # one source of the allowed speed range
+    low, high = speed.low, speed.high
+    for v in speeds:
+        if not low <= v <= high:
+            raise UserError(
+                f"--speeds-kmh: {v:g} km/h is out of range; allowed {low:g} to {high:g}"
+            )
+    return speeds
+
+
+def parse_vary(text: str) -> tuple[str, list[Any]]:
+    """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML scalars."""
+    from sims.scenario import parse_override
+
+    if "=" not in text:
+        raise UserError(f"--vary {text!r}: expected KEY=V1,V2,...")
+    key, raw = text.split("=", 1)
+    values = []
+    for item in raw.split(","):
+        section, name, value = parse_override(f"{key.strip()}={item.strip()}")
+        values.append(value)
+    dotted = f"{section}.{name}" if section else name
+    if dotted == "speed_kmh":
+        raise UserError("--vary speed_kmh: use --speeds-kmh for the speed")
+    return dotted, values
