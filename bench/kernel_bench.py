@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from hohenheim import kernel, load_tyre, pack_params
+from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
 
 TITLE = "tyre kernel: step_wheels per physics step, numba vs plain Python"
 DT = 0.002  # s
@@ -26,7 +27,7 @@ BATCH_SECONDS = 0.02  # target duration of one timed batch
 def rolling_problem(n: int, seed: int = 0) -> tuple[np.ndarray, ...]:
     """Packed ``params, tables, inputs, state, out`` for ``n`` wheels rolling on a road."""
     rng = np.random.default_rng(seed)
-    tyres = [load_tyre("520-70R38"), load_tyre("420-70R28")]
+    tyres = [load_tyre(REAR_TYRE), load_tyre(FRONT_TYRE)]
     params, tables = pack_params([tyres[i % 2] for i in range(n)])
     speed = rng.uniform(10.0, 40.0, n) / 3.6  # m/s
     slip = rng.uniform(-0.03, 0.08, n)

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from sims.mjc import call_model_data, function_address, step_addresses
+from sims.mjc import call_model_data, data_address, function_address, model_address, step_addresses
 from sims.simulation import Simulation, TractorSetup
 from sims.vehicle_model import build_model
 
@@ -70,7 +70,10 @@ def coupled_variants(n_tractors: int, steps: int) -> dict[str, Callable[[], floa
         copy_state()
         start = time.perf_counter()
         _bare_loop(
-            np.uint64(address), np.uint64(sim.model._address), np.uint64(bare._address), steps
+            np.uint64(address),
+            np.uint64(model_address(sim.model)),
+            np.uint64(data_address(bare)),
+            steps,
         )
         return (time.perf_counter() - start) / steps
 
@@ -84,7 +87,7 @@ def coupled_variants(n_tractors: int, steps: int) -> dict[str, Callable[[], floa
 
     variants = {"coupled": coupled, "bare mj_step (compiled loop)": bare_compiled}
     variants["bare mj_step (Python loop)"] = bare_python
-    if not address or step_addresses() is None:
+    if not address or step_addresses() is None or model_address(sim.model) is None:
         del variants["bare mj_step (compiled loop)"]
     return variants
 

@@ -35,7 +35,9 @@ Wheel ground frame: ``n`` = terrain normal (mean over the footprint), ``e_x = a 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+import mujoco
 import numpy as np
 from numba import njit
 
@@ -44,7 +46,7 @@ from hohenheim.cache import drop_stale_cache
 from sims import driver as drv
 from sims import mjc, terrain
 from sims.mjc import call_model_data
-from sims.terrain import footprint_ground
+from sims.terrain import H_FRICTION, H_GRADE_X, H_GRADE_Y, footprint_ground
 
 # The coupling inlines the kernel, the curves, the driver and the terrain: recompile when any
 # of them changed.
@@ -91,12 +93,14 @@ WO_PZ = 13
 WO_M_ROLL = 14  # N m, rolling-resistance moment about the axle
 N_WO = 15
 
-#: Tyre state per wheel in ``userdata``: f_x, f_y (m), last radial deflection (m).
-WHEEL_STATES = 3
+#: Tyre state per wheel in ``userdata``: the kernel's deflection states f_x, f_y (m, columns
+#: ``tk.S_FX``, ``tk.S_FY``), then the last radial deflection (m), which sizes the footprint.
+TS_RADIAL = tk.N_STATES
+WHEEL_STATES = tk.N_STATES + 1
 #: Driver state per tractor in ``userdata``: the speed-error integral (m), then the brake
 #: torques (N m) of the four spin joints (fl, fr, rl, rr) last commanded.
 DRIVER_STATES = 5
-DS_BRAKE = 1
+DS_BRAKE = drv.DS_SPEED_INTEGRAL + 1
 
 #: Recorded columns per tractor (SI: s, m, rad, m/s, rad/s, m/s^2, N m) ... A row is written
 #: after a step: ``t`` and the pose and velocities are the state after it; tyre forces, driver
@@ -138,6 +142,25 @@ WHEEL_QUANTITIES = (
 WHEEL_NAMES = ("fl", "fr", "rl", "rr")
 COLUMNS = BASE_COLUMNS + tuple(f"{q}_{w}" for w in WHEEL_NAMES for q, _ in WHEEL_QUANTITIES)
 N_BASE = len(BASE_COLUMNS)
+# The position of each base column in a row.
+C_T = BASE_COLUMNS.index("t")
+C_X = BASE_COLUMNS.index("x")
+C_Y = BASE_COLUMNS.index("y")
+C_Z = BASE_COLUMNS.index("z")
+C_ROLL = BASE_COLUMNS.index("roll")
+C_PITCH = BASE_COLUMNS.index("pitch")
+C_YAW = BASE_COLUMNS.index("yaw")
+C_SPEED = BASE_COLUMNS.index("speed")
+C_YAW_RATE = BASE_COLUMNS.index("yaw_rate")
+C_ROLL_RATE = BASE_COLUMNS.index("roll_rate")
+C_PITCH_RATE = BASE_COLUMNS.index("pitch_rate")
+C_SEAT_AX = BASE_COLUMNS.index("seat_ax")
+C_SEAT_AY = BASE_COLUMNS.index("seat_ay")
+C_SEAT_AZ = BASE_COLUMNS.index("seat_az")
+C_STEER_FL = BASE_COLUMNS.index("steer_fl")
+C_STEER_FR = BASE_COLUMNS.index("steer_fr")
+C_DRIVE_TORQUE = BASE_COLUMNS.index("drive_torque")
+C_BRAKE_TORQUE = BASE_COLUMNS.index("brake_torque")
 N_COLUMNS = len(COLUMNS)
 _WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
 
@@ -148,7 +171,16 @@ MAX_LOAD = 2e6  # N
 #: Smallest z component of the chassis' up axis (cos 80 deg): below it the tractor rolled over.
 MIN_UPRIGHT = math.cos(math.radians(80.0))
 
-#: Codes of the quantity that failed the check (see :data:`FAILURE_NAMES`).
+#: Codes of the quantity that failed the check, indices into :data:`FAILURE_NAMES`.
+FAIL_POSITION = 0
+FAIL_VELOCITY = 1
+FAIL_FX = 2
+FAIL_FY = 3
+FAIL_FZ = 4
+FAIL_SPIN = 5
+FAIL_SEAT = 6
+FAIL_TILT = 7
+FAIL_MUJOCO_WARNING = 8  # MuJoCo raised one of its warnings (``MjData.warning``) in the step
 FAILURE_NAMES = (
     "chassis position",
     "chassis velocity",
@@ -158,7 +190,85 @@ FAILURE_NAMES = (
     "spin rate",
     "seat acceleration",
     "chassis tilt (beyond 80 deg: rolled over; nothing but the tyres holds the body up)",
+    "MuJoCo warning",
 )
+
+#: The step's status (int64): the failing tractor, wheel (-1: none) and quantity code (-1: the
+#: step passed), the rows written, and the MuJoCo warning raised (index into
+#: :data:`MUJOCO_WARNINGS`, -1: none).
+ST_TRACTOR = 0
+ST_WHEEL = 1
+ST_QUANTITY = 2
+ST_ROWS = 3
+ST_WARNING = 4
+N_STATUS = 5
+
+#: MuJoCo's warnings (``mjtWarning`` names, in the order of ``MjData.warning``).
+MUJOCO_WARNINGS = tuple(
+    mujoco.mjtWarning(k).name for k in range(mujoco.mjtWarning.mjNWARNING.value)
+)
+
+
+class MjArrays(NamedTuple):
+    """MuJoCo's arrays the step reads and writes, by MuJoCo's names (views, no copies)."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    xpos: np.ndarray
+    xmat: np.ndarray
+    xipos: np.ndarray
+    cvel: np.ndarray
+    subtree_com: np.ndarray
+    xfrc_applied: np.ndarray
+    ctrl: np.ndarray
+    sensordata: np.ndarray
+    dof_frictionloss: np.ndarray  # of the MjModel: the brakes
+    warning_number: np.ndarray  # ``MjData.warning.number``: MuJoCo's warning counters
+
+
+def mj_arrays(model: mujoco.MjModel, data: mujoco.MjData) -> MjArrays:
+    """The :class:`MjArrays` of ``model`` and ``data``: every field an ``MjData`` array of the
+    same name, but ``dof_frictionloss`` (the model's) and ``warning_number``."""
+    fields = {name: getattr(data, name) for name in MjArrays._fields if name not in _MJ_NOT_IN_DATA}
+    return MjArrays(
+        **fields, dof_frictionloss=model.dof_frictionloss, warning_number=data.warning.number
+    )
+
+
+_MJ_NOT_IN_DATA = ("dof_frictionloss", "warning_number")
+
+
+class Tyres(NamedTuple):
+    """The tyres of all wheels and the ground under them."""
+
+    state: np.ndarray  # [wheel, WHEEL_STATES] in MjData.userdata (m)
+    wheel_layout: np.ndarray  # [wheel, N_WL] int64
+    lane_y: np.ndarray  # m, each wheel's lane offset (the terrain is read at y - lane_y)
+    params: np.ndarray  # [wheel, ...] packed tyre parameters (hohenheim.pack_params)
+    tables: np.ndarray  # [wheel, ...] the inverse curves' tables
+    terrain_header: np.ndarray  # terrain.HEADER_FIELDS
+    terrain_heights: np.ndarray  # the terrain grid (m)
+    footprint_samples: int  # terrain samples along the footprint; 0: a plane
+
+
+class Fleet(NamedTuple):
+    """The tractors: their layout in the model and their drivers."""
+
+    driver_state: np.ndarray  # [tractor, DRIVER_STATES] in MjData.userdata
+    tractor_layout: np.ndarray  # [tractor, N_TL] int64
+    driver_rows: np.ndarray  # [tractor, driver.N_DRIVER]
+    speed_tables: np.ndarray  # [tractor, 2, driver.SPEED_POINTS]
+    lane_y: np.ndarray  # m, each tractor's lane offset
+
+
+class Work(NamedTuple):
+    """What a step writes besides MuJoCo's state: outputs, commands and the status."""
+
+    tyre_out: np.ndarray  # [wheel, tk.N_OUTPUTS]
+    wheel_out: np.ndarray  # [wheel, N_WO]
+    commands: np.ndarray  # [tractor, driver.N_COMMANDS]
+    warnings_seen: np.ndarray  # MuJoCo's warning counters when the run (re)started
+    status: np.ndarray  # [N_STATUS] int64, see ST_*
 
 
 @njit(cache=True, inline="always")
@@ -188,10 +298,14 @@ def tyre_forces(
     tyre_out: np.ndarray,
     wheel_out: np.ndarray,
 ) -> None:
-    """Advance every wheel's tyre states once and write its forces into ``xfrc_applied``."""
-    friction = header[6]
-    plane = 1.0 / math.sqrt(1.0 + header[0] * header[0] + header[1] * header[1])
-    plane_nx, plane_ny, plane_nz = -header[0] * plane, -header[1] * plane, plane
+    """Advance every wheel's tyre states once over ``dt`` (s) and write its forces (N) and
+    moments (N m) into ``xfrc``; ``tyre_out`` gets the kernel's outputs, ``wheel_out`` the
+    per-wheel outputs (columns ``WO_*``). The arrays are MuJoCo's (``qpos`` ... ``subtree_com``)
+    and those of :class:`Tyres` (terrain: ``header``, ``heights``, ``n_samples``)."""
+    friction = header[H_FRICTION]
+    grade_x, grade_y = header[H_GRADE_X], header[H_GRADE_Y]
+    plane = 1.0 / math.sqrt(1.0 + grade_x * grade_x + grade_y * grade_y)
+    plane_nx, plane_ny, plane_nz = -grade_x * plane, -grade_y * plane, plane
     for w in range(wheel_layout.shape[0]):
         body = wheel_layout[w, WL_BODY]
         root = wheel_layout[w, WL_ROOT_BODY]
@@ -213,7 +327,7 @@ def tyre_forces(
             heading = math.hypot(ax, ay)
             fwd_x = ay / heading if heading > 0.0 else 1.0
             fwd_y = -ax / heading if heading > 0.0 else 0.0
-            deflection = tyre_state[w, 2]
+            deflection = tyre_state[w, TS_RADIAL]
             r0 = p[tk.P_UNLOADED_RADIUS]
             half = math.sqrt(max(deflection * (2.0 * r0 - deflection), 0.0))
             half = min(max(half, 0.01), r0)
@@ -221,7 +335,7 @@ def tyre_forces(
                 header, heights, hx, hy - lane_y[w], fwd_x, fwd_y, half, n_samples
             )
         else:  # a plane (no grid): its height and constant normal
-            zg = header[0] * hx + header[1] * (hy - lane_y[w])
+            zg = grade_x * hx + grade_y * (hy - lane_y[w])
             nx, ny, nz = plane_nx, plane_ny, plane_nz
         # Wheel ground frame.
         ex, ey, ez = _cross(ax, ay, az, nx, ny, nz)
@@ -242,7 +356,7 @@ def tyre_forces(
         v_lat = vx * lx + vy * ly + vz * lz
         out = tyre_out[w]
         tk.wheel_step(p, tables[w], v_long, v_lat, omega, load, friction, tyre_state[w], dt, out)
-        tyre_state[w, 2] = radial
+        tyre_state[w, TS_RADIAL] = radial
         fx = out[tk.OUT_FX]
         fy = out[tk.OUT_FY]
         # Force in world and its moment about the wheel's centre of mass.
@@ -275,8 +389,8 @@ def tyre_forces(
         wo[WO_SLIP_ANGLE] = out[tk.OUT_SLIP_ANGLE]
         wo[WO_OMEGA] = omega
         wo[WO_DEFL_Z] = radial
-        wo[WO_DEFL_X] = tyre_state[w, 0]
-        wo[WO_DEFL_Y] = tyre_state[w, 1]
+        wo[WO_DEFL_X] = tyre_state[w, tk.S_FX]
+        wo[WO_DEFL_Y] = tyre_state[w, tk.S_FY]
         wo[WO_VX] = v_long
         wo[WO_VY] = v_lat
         wo[WO_PX] = px
@@ -308,15 +422,14 @@ def drivers(
     qvel: np.ndarray,
     xmat: np.ndarray,
     ctrl: np.ndarray,
-    driver_state: np.ndarray,
-    tractor_layout: np.ndarray,
-    driver_rows: np.ndarray,
-    speed_tables: np.ndarray,
-    lane_y_tractor: np.ndarray,
+    fleet: Fleet,
     wheel_out: np.ndarray,
     commands: np.ndarray,
 ) -> None:
-    """Every tractor's driver: steering, drive torques and brakes for this step."""
+    """Every tractor's driver at time ``t`` (s) over the step ``dt`` (s): steering, drive
+    torques and brakes into ``ctrl`` and ``commands`` (columns ``drv.CMD_*``)."""
+    tractor_layout = fleet.tractor_layout
+    driver_rows = fleet.driver_rows
     for i in range(tractor_layout.shape[0]):
         lay = tractor_layout[i]
         chassis = lay[TL_CHASSIS]
@@ -329,10 +442,10 @@ def drivers(
             t,
             dt,
             driver_rows[i],
-            speed_tables[i],
-            driver_state[i],
+            fleet.speed_tables[i],
+            fleet.driver_state[i],
             qpos[qadr],
-            qpos[qadr + 1] - lane_y_tractor[i],
+            qpos[qadr + 1] - fleet.lane_y[i],
             # Only the path follower needs the yaw angle (an atan2 per tractor and step).
             _yaw_of(qpos, qadr)
             if driver_rows[i, drv.D_STEER_KIND] == drv.STEER_LANE_CHANGE
@@ -341,72 +454,53 @@ def drivers(
             omega_rear,
             cmd,
         )
-        ctrl[lay[TL_STEER_ACT]] = cmd[0]
-        ctrl[lay[TL_STEER_ACT + 1]] = cmd[1]
+        ctrl[lay[TL_STEER_ACT]] = cmd[drv.CMD_STEER_LEFT]
+        ctrl[lay[TL_STEER_ACT + 1]] = cmd[drv.CMD_STEER_RIGHT]
         for k in range(4):
-            ctrl[lay[TL_DRIVE_ACT + k]] = cmd[2 + k]
+            ctrl[lay[TL_DRIVE_ACT + k]] = cmd[drv.CMD_DRIVE + k]
             # Brakes act from the next mj_step1 on (MuJoCo builds the friction constraints
             # there), where restore_brakes writes them into dof_frictionloss from the state.
-            driver_state[i, DS_BRAKE + k] = cmd[6 + k]
+            fleet.driver_state[i, DS_BRAKE + k] = cmd[drv.CMD_BRAKE + k]
 
 
 @njit(cache=True, inline="always")
 def restore_brakes(
     frictionloss: np.ndarray, driver_state: np.ndarray, tractor_layout: np.ndarray
 ) -> None:
-    """Before ``mj_step1``: the brake torques of the state (``userdata``) into the model."""
+    """Before ``mj_step1``: the brake torques (N m) of the state (``driver_state``, in
+    ``userdata``) into the model's ``frictionloss`` of every tractor's spin dofs."""
     for i in range(tractor_layout.shape[0]):
         for k in range(4):
             frictionloss[tractor_layout[i, TL_SPIN_DOF + k]] = driver_state[i, DS_BRAKE + k]
 
 
 @njit(cache=True)
-def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: tuple) -> None:
-    """Between ``mj_step1`` and ``mj_step2``: tyre forces, then the drivers.
-
-    The bundles (tuples, see :func:`advance`): ``mj`` MuJoCo's arrays, ``tyres`` the tyre
-    states and parameters, ``fleet`` the drivers' states and layout, ``work`` the outputs.
-    """
-    qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc, ctrl, _, _ = mj
-    tyre_state, wheel_layout, lane_y, params, tables, header, heights, n_samples = tyres
-    driver_state, tractor_layout, driver_rows, speed_tables, lane_y_tractor = fleet
-    tyre_out, wheel_out, commands = work
+def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work: Work) -> None:
+    """Between ``mj_step1`` and ``mj_step2`` of the step from ``t`` (s) over ``dt`` (s): tyre
+    forces, then the drivers (bundles: :class:`MjArrays`, :class:`Tyres`, :class:`Fleet`,
+    :class:`Work`)."""
     tyre_forces(
-        qpos,
-        qvel,
-        xpos,
-        xmat,
-        xipos,
-        cvel,
-        subtree_com,
-        xfrc,
-        tyre_state,
-        wheel_layout,
-        lane_y,
-        params,
-        tables,
-        header,
-        heights,
-        n_samples,
+        mj.qpos,
+        mj.qvel,
+        mj.xpos,
+        mj.xmat,
+        mj.xipos,
+        mj.cvel,
+        mj.subtree_com,
+        mj.xfrc_applied,
+        tyres.state,
+        tyres.wheel_layout,
+        tyres.lane_y,
+        tyres.params,
+        tyres.tables,
+        tyres.terrain_header,
+        tyres.terrain_heights,
+        tyres.footprint_samples,
         dt,
-        tyre_out,
-        wheel_out,
+        work.tyre_out,
+        work.wheel_out,
     )
-    drivers(
-        t,
-        dt,
-        qpos,
-        qvel,
-        xmat,
-        ctrl,
-        driver_state,
-        tractor_layout,
-        driver_rows,
-        speed_tables,
-        lane_y_tractor,
-        wheel_out,
-        commands,
-    )
+    drivers(t, dt, mj.qpos, mj.qvel, mj.xmat, mj.ctrl, fleet, work.wheel_out, work.commands)
 
 
 @njit(cache=True, inline="always")
@@ -424,7 +518,7 @@ def check(
     tractor_layout: np.ndarray,
     wheel_out: np.ndarray,
 ) -> tuple[int, int, int]:
-    """First failing ``(tractor, wheel or -1, quantity code)``, or ``(-1, -1, -1)``.
+    """First failing ``(tractor, wheel or -1, quantity code FAIL_*)``, or ``(-1, -1, -1)``.
 
     Fast path: one sum over the whole state (a NaN or infinity anywhere makes it non-finite)
     and the largest speeds, loads and spin rates; only if that fails, the search that names
@@ -468,35 +562,45 @@ def _find_failure(
     tractor_layout: np.ndarray,
     wheel_out: np.ndarray,
 ) -> tuple[int, int, int]:
-    """The first failing ``(tractor, wheel or -1, quantity code)`` in detail."""
+    """The first failing ``(tractor, wheel or -1, quantity code FAIL_*)`` in detail."""
     for i in range(tractor_layout.shape[0]):
         lay = tractor_layout[i]
         for k in range(lay[TL_N_QPOS]):
             if not math.isfinite(qpos[lay[TL_ROOT_QPOS] + k]):
-                return i, -1, 0
+                return i, -1, FAIL_POSITION
         if _upright(qpos, lay[TL_ROOT_QPOS]) < MIN_UPRIGHT:
-            return i, -1, 7
+            return i, -1, FAIL_TILT
         for k in range(lay[TL_N_DOF]):
             v = qvel[lay[TL_ROOT_DOF] + k]
             if not math.isfinite(v):
-                return i, -1, 1
+                return i, -1, FAIL_VELOCITY
             if k < 6 and abs(v) > MAX_SPEED:
-                return i, -1, 1
+                return i, -1, FAIL_VELOCITY
         for k in range(3):
             if not math.isfinite(sensordata[lay[TL_SEAT_ACCEL] + k]):
-                return i, -1, 6
+                return i, -1, FAIL_SEAT
         first = lay[TL_FIRST_WHEEL]
         for j in range(4):
             wo = wheel_out[first + j]
             if not math.isfinite(wo[WO_FX]):
-                return i, j, 2
+                return i, j, FAIL_FX
             if not math.isfinite(wo[WO_FY]):
-                return i, j, 3
+                return i, j, FAIL_FY
             if not math.isfinite(wo[WO_FZ]) or wo[WO_FZ] > MAX_LOAD:
-                return i, j, 4
+                return i, j, FAIL_FZ
             if not math.isfinite(wo[WO_OMEGA]) or abs(wo[WO_OMEGA]) > MAX_SPIN:
-                return i, j, 5
+                return i, j, FAIL_SPIN
     return -1, -1, -1
+
+
+@njit(cache=True, inline="always")
+def new_warning(warning_number: np.ndarray, warnings_seen: np.ndarray) -> int:
+    """The first MuJoCo warning (index into :data:`MUJOCO_WARNINGS`) whose counter grew past
+    ``warnings_seen``, or -1 (the check of dm_control's ``check_invalid_state``)."""
+    for k in range(warning_number.shape[0]):
+        if warning_number[k] > warnings_seen[k]:
+            return k
+    return -1
 
 
 @njit(cache=True)
@@ -507,15 +611,16 @@ def record_row(
     qvel: np.ndarray,
     sensordata: np.ndarray,
     gravity: float,
-    tractor_layout: np.ndarray,
+    fleet: Fleet,
     wheel_out: np.ndarray,
     commands: np.ndarray,
-    lane_y_tractor: np.ndarray,
     wheel_columns: np.ndarray,
     row: np.ndarray,
 ) -> None:
-    """One recording row ``row[T, N_COLUMNS]`` for every tractor (columns: :data:`COLUMNS`)."""
+    """One recording row ``row[T, N_COLUMNS]`` at time ``t`` (s) for every tractor (columns:
+    :data:`COLUMNS`; ``gravity`` in m/s^2 is removed from the seat accelerometer)."""
     nq = wheel_columns.shape[0]
+    tractor_layout = fleet.tractor_layout
     for i in range(tractor_layout.shape[0]):
         lay = tractor_layout[i]
         r = row[i]
@@ -523,30 +628,32 @@ def record_row(
         dof = lay[TL_ROOT_DOF]
         chassis = lay[TL_CHASSIS]
         qw, qx, qy, qz = qpos[adr + 3], qpos[adr + 4], qpos[adr + 5], qpos[adr + 6]
-        r[0] = t
-        r[1] = qpos[adr]
-        r[2] = qpos[adr + 1] - lane_y_tractor[i]
-        r[3] = qpos[adr + 2]
-        r[4] = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
-        r[5] = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
-        r[6] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        r[7] = _forward_speed(qvel, xmat, chassis, dof)
+        r[C_T] = t
+        r[C_X] = qpos[adr]
+        r[C_Y] = qpos[adr + 1] - fleet.lane_y[i]
+        r[C_Z] = qpos[adr + 2]
+        r[C_ROLL] = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+        r[C_PITCH] = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
+        r[C_YAW] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        r[C_SPEED] = _forward_speed(qvel, xmat, chassis, dof)
         # Free-joint angular velocity is in the body frame; yaw rate is its world z part.
-        r[8] = xmat[chassis, 6] * qvel[dof + 3] + xmat[chassis, 7] * qvel[dof + 4]
-        r[8] += xmat[chassis, 8] * qvel[dof + 5]
+        r[C_YAW_RATE] = xmat[chassis, 6] * qvel[dof + 3] + xmat[chassis, 7] * qvel[dof + 4]
+        r[C_YAW_RATE] += xmat[chassis, 8] * qvel[dof + 5]
         gyro = lay[TL_SEAT_GYRO]
-        r[9] = sensordata[gyro]
-        r[10] = sensordata[gyro + 1]
+        r[C_ROLL_RATE] = sensordata[gyro]
+        r[C_PITCH_RATE] = sensordata[gyro + 1]
         # Seat acceleration: the accelerometer's specific force less gravity, seat frame.
         acc = lay[TL_SEAT_ACCEL]
-        r[11] = sensordata[acc] - gravity * xmat[chassis, 6]
-        r[12] = sensordata[acc + 1] - gravity * xmat[chassis, 7]
-        r[13] = sensordata[acc + 2] - gravity * xmat[chassis, 8]
+        r[C_SEAT_AX] = sensordata[acc] - gravity * xmat[chassis, 6]
+        r[C_SEAT_AY] = sensordata[acc + 1] - gravity * xmat[chassis, 7]
+        r[C_SEAT_AZ] = sensordata[acc + 2] - gravity * xmat[chassis, 8]
         cmd = commands[i]
-        r[14] = cmd[0]
-        r[15] = cmd[1]
-        r[16] = cmd[2] + cmd[3] + cmd[4] + cmd[5]
-        r[17] = cmd[6] + cmd[7] + cmd[8] + cmd[9]
+        r[C_STEER_FL] = cmd[drv.CMD_STEER_LEFT]
+        r[C_STEER_FR] = cmd[drv.CMD_STEER_RIGHT]
+        drive = drv.CMD_DRIVE
+        brake = drv.CMD_BRAKE
+        r[C_DRIVE_TORQUE] = cmd[drive] + cmd[drive + 1] + cmd[drive + 2] + cmd[drive + 3]
+        r[C_BRAKE_TORQUE] = cmd[brake] + cmd[brake + 1] + cmd[brake + 2] + cmd[brake + 3]
         first = lay[TL_FIRST_WHEEL]
         for j in range(4):
             for q in range(nq):
@@ -557,45 +664,46 @@ def record_row(
 def post_step(
     t: float,
     gravity: float,
-    mj: tuple,
-    fleet: tuple,
-    work: tuple,
+    mj: MjArrays,
+    fleet: Fleet,
+    work: Work,
     wheel_columns: np.ndarray,
     record: np.ndarray,
     rows: int,
     due: bool,
-    status: np.ndarray,
 ) -> tuple[int, bool]:
-    """After ``mj_step2``: the sanity check and, when ``due`` (or on failure), one recording
-    row at ``record[rows]``. Returns the rows written so far and whether the step failed
-    (``status`` then gets ``[tractor, wheel, quantity]``)."""
-    qpos, qvel, _, xmat, _, _, _, _, _, _, sensordata = mj
-    tractor_layout = fleet[1]
-    lane_y_tractor = fleet[4]
-    _, wheel_out, commands = work
-    bad_tractor, bad_wheel, bad_quantity = check(qpos, qvel, sensordata, tractor_layout, wheel_out)
-    failed = bad_tractor >= 0
+    """After ``mj_step2`` (the state at ``t``, s): the sanity check, MuJoCo's warnings and,
+    when ``due`` (or on failure), one recording row at ``record[rows]``. Returns the rows
+    written so far and whether the step failed (``work.status``: see ``ST_*``)."""
+    status = work.status
+    bad_tractor, bad_wheel, bad_quantity = check(
+        mj.qpos, mj.qvel, mj.sensordata, fleet.tractor_layout, work.wheel_out
+    )
+    warning = new_warning(mj.warning_number, work.warnings_seen)
+    if warning >= 0 and bad_quantity < 0:
+        bad_quantity = FAIL_MUJOCO_WARNING
+    failed = bad_quantity >= 0
     if (due or failed) and rows < record.shape[0]:
         record_row(
             t,
-            qpos,
-            xmat,
-            qvel,
-            sensordata,
+            mj.qpos,
+            mj.xmat,
+            mj.qvel,
+            mj.sensordata,
             gravity,
-            tractor_layout,
-            wheel_out,
-            commands,
-            lane_y_tractor,
+            fleet,
+            work.wheel_out,
+            work.commands,
             wheel_columns,
             record[rows],
         )
         rows += 1
     if failed:
-        status[0] = bad_tractor
-        status[1] = bad_wheel
-        status[2] = bad_quantity
-    status[3] = rows
+        status[ST_TRACTOR] = bad_tractor
+        status[ST_WHEEL] = bad_wheel
+        status[ST_QUANTITY] = bad_quantity
+        status[ST_WARNING] = warning
+    status[ST_ROWS] = rows
     return rows, failed
 
 
@@ -609,37 +717,34 @@ def advance(
     t0: float,
     dt: float,
     gravity: float,
-    mj: tuple,
-    tyres: tuple,
-    fleet: tuple,
-    work: tuple,
+    mj: MjArrays,
+    tyres: Tyres,
+    fleet: Fleet,
+    work: Work,
     wheel_columns: np.ndarray,
     record: np.ndarray,
     record_every: int,
     record_offset: int,
-    status: np.ndarray,
 ) -> int:
-    """Run ``n_steps`` coupled steps in compiled code; returns the steps done.
+    """Run ``n_steps`` coupled steps of ``dt`` (s) from ``t0`` (s) in compiled code; returns
+    the steps done.
 
-    Bundles: ``mj = (qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc_applied, ctrl,
-    dof_frictionloss, sensordata)``; ``tyres = (tyre_state, wheel_layout, lane_y, params,
-    tables, terrain_header, terrain_heights, footprint_samples)``; ``fleet = (driver_state,
-    tractor_layout, driver_rows, speed_tables, lane_y_tractor)``; ``work = (tyre_out,
-    wheel_out, commands)``. Every ``record_every``-th step (counted from ``record_offset``)
-    writes a row of ``record[rows, T, N_COLUMNS]``; on a failed check the loop stops after
-    recording the failing step. ``status[3]`` gets the rows written.
+    ``step1``, ``step2``: the addresses of ``mj_step1`` and ``mj_step2``, ``model_ptr`` and
+    ``data_ptr`` those of the ``mjModel`` and ``mjData`` (:mod:`sims.mjc`); ``gravity`` (m/s^2)
+    for the seat accelerometer. Every ``record_every``-th step (counted from
+    ``record_offset``) writes a row of ``record[rows, T, N_COLUMNS]``; on a failed check the
+    loop stops after recording the failing step. ``work.status[ST_ROWS]`` gets the rows
+    written.
     """
     rows = 0
     for k in range(n_steps):
         t = t0 + k * dt
-        restore_brakes(mj[9], fleet[0], fleet[1])
+        restore_brakes(mj.dof_frictionloss, fleet.driver_state, fleet.tractor_layout)
         call_model_data(step1, model_ptr, data_ptr)
         pre_step(t, dt, mj, tyres, fleet, work)
         call_model_data(step2, model_ptr, data_ptr)
         due = (record_offset + k + 1) % record_every == 0
-        rows, failed = post_step(
-            t + dt, gravity, mj, fleet, work, wheel_columns, record, rows, due, status
-        )
+        rows, failed = post_step(t + dt, gravity, mj, fleet, work, wheel_columns, record, rows, due)
         if failed:
             return k + 1
     return n_steps

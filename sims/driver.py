@@ -17,6 +17,9 @@ numba step loop can evaluate :func:`driver_step` without Python overhead.
 - Steering (Ackermann geometry on the front wheels): ``none``, ``step``, ``ramp``, ``sine`` of
   the mean steer angle, or ``lane_change``: pure-pursuit path following of a lateral offset
   ``(1 - cos)/2`` over a given length.
+
+Each step the driver writes its commands (columns ``CMD_*``): the left and right steer
+angles (rad), the four drive torques and the four brake torques (N m, fl, fr, rl, rr).
 """
 
 from __future__ import annotations
@@ -29,8 +32,26 @@ from numba import njit
 
 from sims.errors import UserError
 
-STEER_KINDS = {"none": 0, "step": 1, "ramp": 2, "sine": 3, "lane_change": 4}
-STEER_LANE_CHANGE = STEER_KINDS["lane_change"]
+# Steering programmes (the driver row's D_STEER_KIND).
+STEER_NONE = 0
+STEER_STEP = 1
+STEER_RAMP = 2
+STEER_SINE = 3
+STEER_LANE_CHANGE = 4
+STEER_KINDS = {
+    "none": STEER_NONE,
+    "step": STEER_STEP,
+    "ramp": STEER_RAMP,
+    "sine": STEER_SINE,
+    "lane_change": STEER_LANE_CHANGE,
+}
+
+# Command columns (one row per tractor and step).
+CMD_STEER_LEFT = 0  # rad, front left steer angle
+CMD_STEER_RIGHT = 1  # rad
+CMD_DRIVE = 2  # 4 columns, N m, drive torques fl, fr, rl, rr
+CMD_BRAKE = 6  # 4 columns, N m, brake torques fl, fr, rl, rr
+N_COMMANDS = 10
 
 # Driver row columns.
 D_KP = 0  # N m per m/s
@@ -38,21 +59,32 @@ D_KI = 1  # N m per m
 D_TORQUE_MAX = 2  # N m, total drive torque at the wheels
 D_POWER_MAX = 3  # W
 D_STEER_KIND = 4
-D_STEER_TIME = 5  # s, start of the programme
-D_STEER_ANGLE = 6  # rad (step, ramp final, sine amplitude); m for lane_change (offset)
-D_STEER_RATE = 7  # rad/s (ramp); Hz (sine); m (lane_change length)
-D_STEER_CYCLES = 8  # sine periods; lane change start x (m)
-D_PREVIEW = 9  # s, look-ahead time of the path follower
-D_BRAKE_TIME = 10  # s (inf: never)
-D_BRAKE_TORQUE = 11  # N m, sum over all wheels
-D_BRAKE_RAMP = 12  # s
-D_BRAKE_FRONT_SHARE = 13  # fraction of the brake torque on the front axle
-D_PARKING = 14  # 0 or 1
-D_PARKING_TORQUE = 15  # N m per rear wheel
-D_WHEELBASE = 16  # m
-D_TRACK = 17  # m
-D_STEER_MAX = 18  # rad
-N_DRIVER = 19
+D_STEER_TIME = 5  # s, start of the programme (not of the lane change)
+D_STEER_ANGLE = 6  # rad (step, ramp final, sine amplitude)
+D_STEER_RATE = 7  # rad/s (ramp)
+D_STEER_FREQUENCY = 8  # Hz (sine)
+D_STEER_CYCLES = 9  # sine periods
+D_LANE_OFFSET = 10  # m, lateral offset of the lane change
+D_LANE_LENGTH = 11  # m, its length along x
+D_LANE_START = 12  # m, the x where it starts
+D_PREVIEW = 13  # s, look-ahead time of the path follower
+D_BRAKE_TIME = 14  # s (inf: never)
+D_BRAKE_TORQUE = 15  # N m, sum over all wheels
+D_BRAKE_RAMP = 16  # s
+D_BRAKE_FRONT_SHARE = 17  # fraction of the brake torque on the front axle
+D_PARKING = 18  # 0 or 1
+D_PARKING_TORQUE = 19  # N m per rear wheel
+D_WHEELBASE = 20  # m
+D_TRACK = 21  # m
+D_STEER_MAX = 22  # rad
+N_DRIVER = 23
+
+#: Driver state per tractor (in ``MjData.userdata``, see :mod:`sims.coupling`): first the
+#: speed-error integral (m).
+DS_SPEED_INTEGRAL = 0
+
+#: The default steer rate of a ramp (deg/s).
+DEFAULT_STEER_RATE_DEG_S = 10.0
 
 #: Points of the target speed table (time, speed) per tractor.
 SPEED_POINTS = 16
@@ -60,7 +92,24 @@ SPEED_POINTS = 16
 
 @dataclass(frozen=True)
 class DriverConfig:
-    """What the driver does; SI units (m/s, s, rad, N m, W)."""
+    """What the driver does; SI units (m/s, s, rad, N m, W).
+
+    - ``speed_profile``: target speed (m/s) over time (s), ``((t, v), ...)``, linear between
+      the points (at most :data:`SPEED_POINTS`), held outside;
+    - ``speed_gain`` (N m per m/s), ``speed_integral_gain`` (N m per m): the PI controller on
+      the total drive torque, limited by ``torque_max`` (N m at the wheels) and ``power_max``
+      (W); ``four_wheel_drive`` engages the driveline with the front axle leading by
+      ``front_lead`` (fraction);
+    - ``steer``: the programme (:data:`STEER_KINDS`) from ``steer_time`` (s): ``step`` to
+      ``steer_angle`` (rad, mean front angle), ``ramp`` to it at ``steer_rate`` (rad/s),
+      ``sine`` of amplitude ``steer_angle`` at ``steer_frequency`` (Hz) for ``steer_cycles``
+      periods; ``lane_change``: a lateral offset ``lane_offset`` (m) over ``lane_length`` (m)
+      from ``x = lane_start`` (m), followed by pure pursuit with a look-ahead of
+      ``preview_time`` (s) of travel; every angle limited to ``steer_max`` (rad);
+    - brakes: ``brake_torque`` (N m, sum over the wheels) from ``brake_time`` (s; inf: never),
+      ramped in over ``brake_ramp`` (s), ``brake_front_share`` of it on the front axle;
+      ``parking_brake`` holds each rear wheel with ``parking_torque`` (N m).
+    """
 
     speed_profile: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
     speed_gain: float = 20000.0  # N m per m/s
@@ -72,8 +121,12 @@ class DriverConfig:
     steer: str = "none"
     steer_time: float = 1.0
     steer_angle: float = 0.0
-    steer_rate: float = 0.0
+    steer_rate: float = math.radians(DEFAULT_STEER_RATE_DEG_S)
+    steer_frequency: float = 0.5
     steer_cycles: float = 1.0
+    lane_offset: float = 3.5
+    lane_length: float = 30.0
+    lane_start: float = 20.0
     preview_time: float = 0.8
     brake_time: float = math.inf
     brake_torque: float = 0.0
@@ -96,7 +149,8 @@ class DriverConfig:
 def pack_driver(
     config: DriverConfig, wheelbase: float, track: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The driver row ``[N_DRIVER]`` and its speed table ``[2, SPEED_POINTS]``."""
+    """The driver row ``[N_DRIVER]`` and its speed table ``[2, SPEED_POINTS]`` of ``config``
+    for a tractor of ``wheelbase`` and (rear) ``track`` (m)."""
     row = np.zeros(N_DRIVER)
     row[D_KP] = config.speed_gain
     row[D_KI] = config.speed_integral_gain
@@ -106,7 +160,11 @@ def pack_driver(
     row[D_STEER_TIME] = config.steer_time
     row[D_STEER_ANGLE] = config.steer_angle
     row[D_STEER_RATE] = config.steer_rate
+    row[D_STEER_FREQUENCY] = config.steer_frequency
     row[D_STEER_CYCLES] = config.steer_cycles
+    row[D_LANE_OFFSET] = config.lane_offset
+    row[D_LANE_LENGTH] = config.lane_length
+    row[D_LANE_START] = config.lane_start
     row[D_PREVIEW] = config.preview_time
     row[D_BRAKE_TIME] = config.brake_time
     row[D_BRAKE_TORQUE] = config.brake_torque
@@ -157,22 +215,22 @@ def mean_steer_angle(
     """Mean front-wheel steer angle (rad) of the programme at time ``t`` and pose (m, rad)."""
     kind = int(row[D_STEER_KIND])
     t0 = row[D_STEER_TIME]
-    if kind == 0 or (kind != 4 and t < t0):
+    if kind == STEER_NONE or (kind != STEER_LANE_CHANGE and t < t0):
         return 0.0
-    if kind == 1:
+    if kind == STEER_STEP:
         return row[D_STEER_ANGLE]
-    if kind == 2:
+    if kind == STEER_RAMP:
         angle = row[D_STEER_ANGLE]
         return math.copysign(min(row[D_STEER_RATE] * (t - t0), abs(angle)), angle)
-    if kind == 3:
-        phase = 2.0 * math.pi * row[D_STEER_RATE] * (t - t0)
+    if kind == STEER_SINE:
+        phase = 2.0 * math.pi * row[D_STEER_FREQUENCY] * (t - t0)
         if phase > 2.0 * math.pi * row[D_STEER_CYCLES]:
             return 0.0
         return row[D_STEER_ANGLE] * math.sin(phase)
     # Lane change: pure pursuit from the rear axle to a point on the path ahead.
     look_ahead = max(3.0, row[D_PREVIEW] * abs(speed))
     target_x = x + look_ahead * math.cos(yaw)
-    target_y = lane_offset(target_x, row[D_STEER_CYCLES], row[D_STEER_RATE], row[D_STEER_ANGLE])
+    target_y = lane_offset(target_x, row[D_LANE_START], row[D_LANE_LENGTH], row[D_LANE_OFFSET])
     bearing = math.atan2(target_y - y, target_x - x) - yaw
     distance = math.hypot(target_x - x, target_y - y)
     return math.atan(2.0 * row[D_WHEELBASE] * math.sin(bearing) / distance)
@@ -203,27 +261,28 @@ def driver_step(
     omega_rear: float,
     out: np.ndarray,
 ) -> None:
-    """One driver update. ``state[0]`` is the speed-error integral (m); ``out`` receives
-    ``[steer_left, steer_right, torque_fl, torque_fr, torque_rl, torque_rr,
-    brake_fl, brake_fr, brake_rl, brake_rr]`` (rad, N m)."""
+    """One driver update at time ``t`` (s) over the step ``dt`` (s), of the tractor at ``x``,
+    ``y`` (m, in its lane), ``yaw`` (rad), forward ``speed`` (m/s) and mean rear spin rate
+    ``omega_rear`` (rad/s). ``state[DS_SPEED_INTEGRAL]`` is the speed-error integral (m);
+    ``out`` receives the commands (columns ``CMD_*``: rad, N m)."""
     limit = row[D_STEER_MAX]
     angle = max(-limit, min(limit, mean_steer_angle(t, row, x, y, yaw, speed)))
-    out[0], out[1] = ackermann(angle, row[D_WHEELBASE], row[D_TRACK])
+    out[CMD_STEER_LEFT], out[CMD_STEER_RIGHT] = ackermann(angle, row[D_WHEELBASE], row[D_TRACK])
 
     braking = t >= row[D_BRAKE_TIME]
     torque = 0.0
     if not braking and row[D_PARKING] < 0.5:
         error = target_speed(t, table) - speed
-        raw = row[D_KP] * error + row[D_KI] * state[0]
+        raw = row[D_KP] * error + row[D_KI] * state[DS_SPEED_INTEGRAL]
         power_limit = row[D_POWER_MAX] / max(abs(omega_rear), 1.0)
         limit_t = min(row[D_TORQUE_MAX], power_limit)
         torque = max(-limit_t, min(limit_t, raw))
         if torque == raw or raw * error < 0.0:
-            state[0] += error * dt
-    out[2] = 0.0
-    out[3] = 0.0
-    out[4] = 0.5 * torque
-    out[5] = 0.5 * torque
+            state[DS_SPEED_INTEGRAL] += error * dt
+    out[CMD_DRIVE] = 0.0
+    out[CMD_DRIVE + 1] = 0.0
+    out[CMD_DRIVE + 2] = 0.5 * torque
+    out[CMD_DRIVE + 3] = 0.5 * torque
 
     brake = 0.0
     if braking:
@@ -232,7 +291,7 @@ def driver_step(
     rear = 0.5 * brake * (1.0 - row[D_BRAKE_FRONT_SHARE])
     if row[D_PARKING] > 0.5:
         rear = max(rear, row[D_PARKING_TORQUE])
-    out[6] = front
-    out[7] = front
-    out[8] = rear
-    out[9] = rear
+    out[CMD_BRAKE] = front
+    out[CMD_BRAKE + 1] = front
+    out[CMD_BRAKE + 2] = rear
+    out[CMD_BRAKE + 3] = rear

@@ -2,9 +2,16 @@
 
 The Python bindings ship ``libmujoco``; loading the same file with ctypes returns the library
 the bindings already use (same process, same global state). The functions' addresses and the
-raw ``mjModel*``/``mjData*`` pointers (``MjModel._address``) are passed to compiled code as
-integers and called through :func:`call_model_data`, a numba intrinsic, so the compiled loop
-stays cacheable (no address is baked into it).
+raw ``mjModel*``/``mjData*`` pointers (:func:`model_address`, :func:`data_address`) are passed
+to compiled code as integers and called through :func:`call_model_data`, a numba intrinsic, so
+the compiled loop stays cacheable (no address is baked into it).
+
+The raw pointers: the bindings have no public accessor for them. ``MjModel``/``MjData`` wrap
+the C structs, and their arrays (``data.qpos``) are numpy views into the struct's buffer, not
+the struct itself; the only route to ``mjModel*`` is the bindings' ``_address`` attribute
+(dm_control reads it the same way). It is read here only, checked against the struct's
+first fields (``mjModel`` starts with its sizes ``nq``, ``nv``), and where it
+is missing the simulation steps from Python (slower, identical results).
 """
 
 from __future__ import annotations
@@ -55,6 +62,27 @@ def function_address(name: str) -> int | None:
         return None
     address = ctypes.cast(getattr(library, name, None), ctypes.c_void_p).value
     return int(address) if address else None
+
+
+def model_address(model: mujoco.MjModel) -> int | None:
+    """The ``mjModel*`` of ``model`` as an integer, or None where the bindings do not expose it
+    (or it does not point at a struct starting with ``nq``, ``nv``)."""
+    address = getattr(model, "_address", None)
+    if not isinstance(address, int) or address == 0:
+        return None
+    sizes = (model.nq, model.nv)
+    # The size fields are ``int`` up to MuJoCo 3 and ``mjtSize`` (64 bits) from MuJoCo 4 on.
+    for word in (ctypes.c_int64, ctypes.c_int):
+        first = (word * 2).from_address(address)
+        if (first[0], first[1]) == sizes:
+            return address
+    return None
+
+
+def data_address(data: mujoco.MjData) -> int | None:
+    """The ``mjData*`` of ``data`` as an integer, or None where the bindings do not expose it."""
+    address = getattr(data, "_address", None)
+    return address if isinstance(address, int) and address != 0 else None
 
 
 @functools.cache

@@ -23,9 +23,10 @@ from typing import Any
 from hohenheim import ParameterError, load_tyre
 from hohenheim.datafiles import read_toml, shipped_files
 from sims import terrain as terrain_mod
-from sims.driver import STEER_KINDS, DriverConfig
+from sims.driver import DEFAULT_STEER_RATE_DEG_S, STEER_KINDS, DriverConfig
 from sims.errors import UserError
 from sims.simulation import Simulation, TractorSetup
+from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,8 @@ class Key:
 
 
 NUMBER = (int, float)
+#: The driver's defaults: the scenario keys default to them (in the keys' units).
+_DRIVER = DriverConfig()
 
 #: Section -> key -> spec ("" is the top level).
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -55,7 +58,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "record_every": Key(int, 1, 1, 1000, meaning="record every n-th step"),
     },
     "tyres.front": {
-        "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path"),
+        "file": Key(str, FRONT_TYRE, meaning="shipped tyre name or TOML path"),
         "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
         "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's phase"),
         "right_phase_offset_deg": Key(
@@ -63,35 +66,41 @@ SCHEMA: dict[str, dict[str, Key]] = {
         ),
     },
     "tyres.rear": {
-        "file": Key(str, "520-70R38"),
+        "file": Key(str, REAR_TYRE),
         "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
         "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0),
         "right_phase_offset_deg": Key(NUMBER, 0.0, -360.0, 360.0),
     },
     "driver": {
         "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
-        "four_wheel_drive": Key(bool, False),
-        "front_lead": Key(NUMBER, 0.02, -0.1, 0.2),
-        "torque_max_nm": Key(NUMBER, 30000.0, 0.0, 2e5),
-        "power_max_kw": Key(NUMBER, 120.0, 1.0, 1000.0),
-        "speed_gain": Key(NUMBER, 20000.0, 0.0, 1e6, meaning="N m per m/s"),
-        "speed_integral_gain": Key(NUMBER, 8000.0, 0.0, 1e6, meaning="N m per m"),
-        "steer": Key(str, "none", choices=tuple(STEER_KINDS)),
-        "steer_time_s": Key(NUMBER, 1.0, 0.0, 3600.0),
+        "four_wheel_drive": Key(bool, _DRIVER.four_wheel_drive),
+        "front_lead": Key(NUMBER, _DRIVER.front_lead, -0.1, 0.2),
+        "torque_max_nm": Key(NUMBER, _DRIVER.torque_max, 0.0, 2e5),
+        "power_max_kw": Key(NUMBER, _DRIVER.power_max / 1e3, 1.0, 1000.0),
+        "speed_gain": Key(NUMBER, _DRIVER.speed_gain, 0.0, 1e6, meaning="N m per m/s"),
+        "speed_integral_gain": Key(
+            NUMBER, _DRIVER.speed_integral_gain, 0.0, 1e6, meaning="N m per m"
+        ),
+        "steer": Key(str, _DRIVER.steer, choices=tuple(STEER_KINDS)),
+        "steer_time_s": Key(NUMBER, _DRIVER.steer_time, 0.0, 3600.0),
         "steer_angle_deg": Key(NUMBER, 0.0, -40.0, 40.0),
-        "steer_rate_deg_s": Key(NUMBER, 10.0, 0.0, 1000.0),
-        "steer_frequency_hz": Key(NUMBER, 0.5, 0.0, 10.0),
-        "steer_cycles": Key(NUMBER, 1.0, 0.0, 1000.0),
-        "lane_offset_m": Key(NUMBER, 3.5, -20.0, 20.0),
-        "lane_length_m": Key(NUMBER, 30.0, 1.0, 1000.0),
-        "lane_start_m": Key(NUMBER, 20.0, -1000.0, 10000.0),
-        "preview_s": Key(NUMBER, 0.8, 0.05, 10.0),
+        "steer_rate_deg_s": Key(NUMBER, DEFAULT_STEER_RATE_DEG_S, 0.0, 1000.0),
+        "steer_frequency_hz": Key(NUMBER, _DRIVER.steer_frequency, 0.0, 10.0),
+        "steer_cycles": Key(NUMBER, _DRIVER.steer_cycles, 0.0, 1000.0),
+        "lane_offset_m": Key(NUMBER, _DRIVER.lane_offset, -20.0, 20.0),
+        "lane_length_m": Key(NUMBER, _DRIVER.lane_length, 1.0, 1000.0),
+        "lane_start_m": Key(NUMBER, _DRIVER.lane_start, -1000.0, 10000.0),
+        "preview_s": Key(NUMBER, _DRIVER.preview_time, 0.05, 10.0),
         "brake_time_s": Key(NUMBER, -1.0, -1.0, 3600.0, meaning="-1: never"),
-        "brake_torque_nm": Key(NUMBER, 0.0, 0.0, 2e5, meaning="sum over all wheels"),
-        "brake_ramp_s": Key(NUMBER, 0.3, 0.0, 10.0),
-        "brake_front_share": Key(NUMBER, 0.4, 0.0, 1.0),
-        "parking_brake": Key(bool, False),
-        "parking_torque_nm": Key(NUMBER, 20000.0, 0.0, 2e5, meaning="per rear wheel"),
+        "brake_torque_nm": Key(
+            NUMBER, _DRIVER.brake_torque, 0.0, 2e5, meaning="sum over all wheels"
+        ),
+        "brake_ramp_s": Key(NUMBER, _DRIVER.brake_ramp, 0.0, 10.0),
+        "brake_front_share": Key(NUMBER, _DRIVER.brake_front_share, 0.0, 1.0),
+        "parking_brake": Key(bool, _DRIVER.parking_brake),
+        "parking_torque_nm": Key(
+            NUMBER, _DRIVER.parking_torque, 0.0, 2e5, meaning="per rear wheel"
+        ),
     },
     "terrain": {
         "type": Key(str, "flat", choices=("flat", "bump", "iso8608", "profile")),
@@ -267,14 +276,6 @@ class Scenario:
             if point[0] <= profile[-1][0]:
                 raise UserError(f"{self.source}: driver.speed_profile_kmh times must increase")
             profile.append((float(point[0]), float(point[1]) / 3.6))
-        steer = d["steer"]
-        angle = math.radians(d["steer_angle_deg"])
-        rate = math.radians(d["steer_rate_deg_s"])
-        cycles = d["steer_cycles"]
-        if steer == "sine":
-            rate = d["steer_frequency_hz"]
-        if steer == "lane_change":
-            angle, rate, cycles = d["lane_offset_m"], d["lane_length_m"], d["lane_start_m"]
         return DriverConfig(
             speed_profile=tuple(profile),
             speed_gain=d["speed_gain"],
@@ -283,11 +284,15 @@ class Scenario:
             power_max=d["power_max_kw"] * 1e3,
             four_wheel_drive=d["four_wheel_drive"],
             front_lead=d["front_lead"],
-            steer=steer,
+            steer=d["steer"],
             steer_time=d["steer_time_s"],
-            steer_angle=angle,
-            steer_rate=rate,
-            steer_cycles=cycles,
+            steer_angle=math.radians(d["steer_angle_deg"]),
+            steer_rate=math.radians(d["steer_rate_deg_s"]),
+            steer_frequency=d["steer_frequency_hz"],
+            steer_cycles=d["steer_cycles"],
+            lane_offset=d["lane_offset_m"],
+            lane_length=d["lane_length_m"],
+            lane_start=d["lane_start_m"],
             preview_time=d["preview_s"],
             brake_time=math.inf if d["brake_time_s"] < 0 else d["brake_time_s"],
             brake_torque=d["brake_torque_nm"],

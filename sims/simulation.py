@@ -22,10 +22,13 @@ import mujoco
 import numpy as np
 
 from hohenheim import TyreParams, load_tyre, pack_params
+from hohenheim import kernel as tk
 from sims import coupling as cp
+from sims import driver as drv
 from sims import mjc
 from sims.driver import DriverConfig, pack_driver
 from sims.errors import UserError
+from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
 from sims.terrain import Terrain, flat
 from sims.vehicle_model import (
     IS_FRONT,
@@ -36,9 +39,6 @@ from sims.vehicle_model import (
     total_mass,
     tractor_index,
 )
-
-FRONT_TYRE = "420-70R28"
-REAR_TYRE = "520-70R38"
 
 
 class SimulationError(UserError):
@@ -59,7 +59,11 @@ class RunInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class TractorSetup:
-    """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI)."""
+    """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI).
+
+    ``initial_speed`` (m/s, forward), ``initial_x`` (m, the rear axle's start along x) and
+    ``initial_yaw`` (rad) place it at the reset, in static equilibrium on the ground below.
+    """
 
     tyres: tuple[TyreParams, TyreParams, TyreParams, TyreParams]
     driver: DriverConfig = field(default_factory=DriverConfig)
@@ -133,6 +137,18 @@ class Simulation:
         spacing_m: float = 0.0,
         compiled: bool = True,
     ) -> None:
+        """Build the model and reset it.
+
+        - ``tractors``: one :class:`TractorSetup` per tractor (at least one); all drive the
+          same ``terrain`` (default: flat, friction scale 1), each in its own lane;
+        - ``timestep``: the physics step (s), 0.0001 to 0.01;
+        - ``footprint_samples``: terrain points along each tyre's footprint (a plane is
+          evaluated directly, whatever this says);
+        - ``spacing_m``: the lateral distance between the tractors' lanes (m; 0: MuJoCo's
+          default layout of the batch);
+        - ``compiled``: run the step loop in compiled code calling MuJoCo's C functions
+          (:mod:`sims.mjc`); False steps from Python (slower, the same results).
+        """
         if not tractors:
             raise UserError("a simulation needs at least one tractor")
         if not 1e-4 <= timestep <= 0.01:
@@ -153,11 +169,22 @@ class Simulation:
         ]
         self.dt = float(self.model.opt.timestep)
         self.gravity = float(np.linalg.norm(self.model.opt.gravity))
-        self._addresses = mjc.step_addresses() if compiled else None
+        self.compiled = compiled
         self._pack()
         self.reset()
 
     # ----------------------------------------------------------------- set-up
+    def _c_addresses(self) -> tuple[int, int, int, int] | None:
+        """``mj_step1``, ``mj_step2``, ``mjModel*`` and ``mjData*`` for the compiled loop, or
+        None where one is unavailable (then the loop runs from Python)."""
+        steps = mjc.step_addresses() if self.compiled else None
+        if steps is None:
+            return None
+        model, data = mjc.model_address(self.model), mjc.data_address(self.data)
+        if steps is None or model is None or data is None:
+            return None
+        return steps[0], steps[1], model, data
+
     def _pack(self) -> None:
         m = self.model
         tyres = [t for s in self.setups for t in s.tyres]
@@ -201,10 +228,11 @@ class Simulation:
         self.heights = np.ascontiguousarray(self.heights, dtype=np.float64)
         if not np.any(self.heights):  # a plane: evaluated directly, no footprint sampling
             self.footprint_samples = 0
-        self.tyre_out = np.zeros((self.n_wheels, 9))
+        self.tyre_out = np.zeros((self.n_wheels, tk.N_OUTPUTS))
         self.wheel_out = np.zeros((self.n_wheels, cp.N_WO))
-        self.commands = np.zeros((self.n_tractors, 10))
-        self.status = np.full(4, -1, dtype=np.int64)
+        self.commands = np.zeros((self.n_tractors, drv.N_COMMANDS))
+        self.status = np.full(cp.N_STATUS, -1, dtype=np.int64)
+        self.warnings_seen = np.zeros(len(cp.MUJOCO_WARNINGS), dtype=np.int64)
         self._wheel_columns = cp._WHEEL_OUT_COLUMNS
 
     def _set_driveline(self, i: int, setup: TractorSetup) -> None:
@@ -295,7 +323,7 @@ class Simulation:
             for j in range(4):
                 r = setup.tyres[j].geometry.rolling_radius
                 d.qvel[idx.spin_dofadr[j]] = v / r
-                self.tyre_state[4 * i + j, 2] = sink[j]
+                self.tyre_state[4 * i + j, cp.TS_RADIAL] = sink[j]
             # Start the speed integrator where it carries the rolling resistance.
             rr = sum(
                 t.tyre_ground.rolling_resistance * t.geometry.rolling_radius for t in setup.tyres
@@ -303,7 +331,9 @@ class Simulation:
             weight = self.mass(i) * self.gravity
             ki = setup.driver.speed_integral_gain
             if ki > 0 and v != 0.0:
-                self.driver_state[i, 0] = math.copysign(0.25 * rr * weight / ki, v)
+                self.driver_state[i, drv.DS_SPEED_INTEGRAL] = math.copysign(
+                    0.25 * rr * weight / ki, v
+                )
         # The brakes of the (reset) state into the model, as before every step.
         cp.restore_brakes(m.dof_frictionloss, self.driver_state, self.tractor_layout)
         mujoco.mj_forward(m, d)
@@ -311,55 +341,54 @@ class Simulation:
         self.status[:] = -1
 
     # ----------------------------------------------------------------- stepping
-    def _bundles(self) -> tuple[tuple, tuple, tuple, tuple]:
+    def _bundles(self) -> tuple[cp.MjArrays, cp.Tyres, cp.Fleet, cp.Work]:
         """The argument bundles of :func:`sims.coupling.advance` (views, no copies)."""
-        m, d = self.model, self.data
-        mj = (
-            d.qpos,
-            d.qvel,
-            d.xpos,
-            d.xmat,
-            d.xipos,
-            d.cvel,
-            d.subtree_com,
-            d.xfrc_applied,
-            d.ctrl,
-            m.dof_frictionloss,
-            d.sensordata,
+        tyres = cp.Tyres(
+            state=self.tyre_state,
+            wheel_layout=self.wheel_layout,
+            lane_y=self.lane_y,
+            params=self.params,
+            tables=self.tables,
+            terrain_header=self.header,
+            terrain_heights=self.heights,
+            footprint_samples=self.footprint_samples,
         )
-        tyres = (
-            self.tyre_state,
-            self.wheel_layout,
-            self.lane_y,
-            self.params,
-            self.tables,
-            self.header,
-            self.heights,
-            self.footprint_samples,
+        fleet = cp.Fleet(
+            driver_state=self.driver_state,
+            tractor_layout=self.tractor_layout,
+            driver_rows=self.driver_rows,
+            speed_tables=self.speed_tables,
+            lane_y=self.lane_y_tractor,
         )
-        fleet = (
-            self.driver_state,
-            self.tractor_layout,
-            self.driver_rows,
-            self.speed_tables,
-            self.lane_y_tractor,
+        work = cp.Work(
+            tyre_out=self.tyre_out,
+            wheel_out=self.wheel_out,
+            commands=self.commands,
+            warnings_seen=self.warnings_seen,
+            status=self.status,
         )
-        return mj, tyres, fleet, (self.tyre_out, self.wheel_out, self.commands)
+        return cp.mj_arrays(self.model, self.data), tyres, fleet, work
 
     def _advance(
         self, n_steps: int, record: np.ndarray, record_every: int, offset: int
     ) -> tuple[int, int]:
+        """``n_steps`` steps, every ``record_every``-th (counted from ``offset``) recorded
+        into ``record``; returns the steps done and the rows written."""
         m, d = self.model, self.data
         self.status[:] = -1
-        self.status[3] = 0
+        self.status[cp.ST_ROWS] = 0
+        # MuJoCo's warning counters before the steps: a step that raises one fails the check.
+        self.warnings_seen[:] = d.warning.number
         t0 = float(d.time)
         mj, tyres, fleet, work = self._bundles()
-        if self._addresses is not None:
+        addresses = self._c_addresses()
+        if addresses is not None:
+            step1, step2, model_ptr, data_ptr = addresses
             done = cp.advance(
-                np.uint64(self._addresses[0]),
-                np.uint64(self._addresses[1]),
-                np.uint64(m._address),
-                np.uint64(d._address),
+                np.uint64(step1),
+                np.uint64(step2),
+                np.uint64(model_ptr),
+                np.uint64(data_ptr),
                 n_steps,
                 t0,
                 self.dt,
@@ -372,9 +401,8 @@ class Simulation:
                 record,
                 record_every,
                 offset,
-                self.status,
             )
-            return done, int(self.status[3])
+            return done, int(self.status[cp.ST_ROWS])
         rows = 0
         for k in range(n_steps):
             t = t0 + k * self.dt
@@ -384,36 +412,39 @@ class Simulation:
             mujoco.mj_step2(m, d)
             due = (offset + k + 1) % record_every == 0
             rows, failed = cp.post_step(
-                t + self.dt,
-                self.gravity,
-                mj,
-                fleet,
-                work,
-                self._wheel_columns,
-                record,
-                rows,
-                due,
-                self.status,
+                t + self.dt, self.gravity, mj, fleet, work, self._wheel_columns, record, rows, due
             )
             if failed:
                 return k + 1, rows
         return n_steps, rows
 
     def _failure(self) -> str | None:
-        tractor, wheel, quantity = (int(v) for v in self.status[:3])
-        if tractor < 0:
+        """The message of the failed check of the last step, or None if it passed."""
+        status = self.status
+        quantity = int(status[cp.ST_QUANTITY])
+        if quantity < 0:
             return None
+        warning = int(status[cp.ST_WARNING])
+        warned = ""
+        if warning >= 0:
+            info = int(self.data.warning.lastinfo[warning])
+            warned = f"{cp.MUJOCO_WARNINGS[warning]}: {mujoco.mju_warningText(warning, info)}"
+        if quantity == cp.FAIL_MUJOCO_WARNING:
+            return f"MuJoCo warned at t = {self.data.time:.3f} s: {warned}"
+        tractor, wheel = int(status[cp.ST_TRACTOR]), int(status[cp.ST_WHEEL])
         where = f"tractor {tractor}, " if self.n_tractors > 1 else ""
         if wheel >= 0:
             where += f"wheel {WHEELS[wheel]}, "
         return (
             f"the simulation became non-finite or absurd at t = {self.data.time:.3f} s: "
             f"{where}{cp.FAILURE_NAMES[quantity]}"
+            + (f" (MuJoCo warned: {warned})" if warned else "")
         )
 
     def step(self, n_steps: int = 1) -> None:
-        """Advance ``n_steps`` physics steps without recording."""
-        done, _ = self._advance(n_steps, np.zeros((0, self.n_tractors, cp.N_COLUMNS)), 1 << 62, 0)
+        """Advance ``n_steps`` physics steps without recording; a failed check raises
+        :class:`SimulationError`."""
+        self._advance(n_steps, np.zeros((0, self.n_tractors, cp.N_COLUMNS)), 1 << 62, 0)
         message = self._failure()
         if message:
             raise SimulationError(message)
@@ -426,7 +457,9 @@ class Simulation:
         chunk: float = 1.0,
     ) -> Recording:
         """Advance by ``duration`` (s), recording every ``record_every``-th step; ``progress``
-        is called with (simulated time done, duration) after each ``chunk`` seconds."""
+        is called with (simulated time done, duration) (s) after each ``chunk`` (s) of
+        simulated time. A failed check raises :class:`SimulationError` (Ctrl-C
+        :class:`RunInterrupted`), holding the rows recorded up to there."""
         n_total = int(round(duration / self.dt))
         per_chunk = max(1, int(round(chunk / self.dt)))
         parts: list[np.ndarray] = []

@@ -82,7 +82,10 @@ FULL_WIDTH_EDGE_RAMP = 0.5
 #: Length (m) of the smooth fade-in / fade-out at the ends of generated and measured roads.
 ROAD_FADE_LENGTH = 5.0
 
+#: The packed terrain header for the compiled kernels (:meth:`Terrain.packed`), and the
+#: column of each field.
 HEADER_FIELDS = ("grade_x", "grade_y", "x0", "y0", "dx", "dy", "friction_scale")
+H_GRADE_X, H_GRADE_Y, H_X0, H_Y0, H_DX, H_DY, H_FRICTION = range(len(HEADER_FIELDS))
 
 
 class TerrainError(ValueError):
@@ -197,9 +200,9 @@ def _grid_height_gradient(
 ) -> tuple[float, float, float]:
     """Grid part: (z, dz/dx, dz/dy) at (x, y); zeros outside the grid (or for NaN input)."""
     nx, ny = heights.shape
-    dx, dy = header[4], header[5]
-    u = (x - header[2]) / dx
-    v = (y - header[3]) / dy
+    dx, dy = header[H_DX], header[H_DY]
+    u = (x - header[H_X0]) / dx
+    v = (y - header[H_Y0]) / dy
     if not (u >= 0.0 and u <= nx - 1 and v >= 0.0 and v <= ny - 1):
         return 0.0, 0.0, 0.0
     ix = min(int(math.floor(u)), nx - 2)
@@ -222,9 +225,9 @@ def ground_height_normal(
 ) -> tuple[float, float, float, float]:
     """Terrain height z (m) at (x, y) (m) and the unit normal: ``(z, n_x, n_y, n_z)``."""
     grid_z, grid_dzdx, grid_dzdy = _grid_height_gradient(header, heights, x, y)
-    z = header[0] * x + header[1] * y + grid_z
-    sx = header[0] + grid_dzdx
-    sy = header[1] + grid_dzdy
+    z = header[H_GRADE_X] * x + header[H_GRADE_Y] * y + grid_z
+    sx = header[H_GRADE_X] + grid_dzdx
+    sy = header[H_GRADE_Y] + grid_dzdy
     inv_norm = 1.0 / math.sqrt(sx * sx + sy * sy + 1.0)
     return z, -sx * inv_norm, -sy * inv_norm, inv_norm
 

@@ -25,6 +25,7 @@ from hohenheim import ParameterError, TyreParams, load_tyre, rig
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
 from sims.cli.rig import KMH
 from sims.errors import UserError
+from sims.standard_tyres import REAR_TYRE
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,7 @@ class Step:
 
 # --- the single wheel tester: the paper's Figures 5 and 6 -------------------------------------
 
-TYRE = "520-70R38"
+TYRE = REAR_TYRE
 WHEEL_LOAD = 20e3  # N, the paper's static wheel load
 DT = 0.002  # s, the paper's recommended step
 FINAL_ANGLE_DEG = 8.0  # Figure 5: not stated in the paper

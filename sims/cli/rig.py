@@ -17,8 +17,9 @@ import numpy as np
 from hohenheim import ParameterError, TyreParams, load_tyre, rig, shipped_tyres
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
 from sims.errors import UserError
+from sims.standard_tyres import REAR_TYRE
 
-DEFAULT_TYRE = "520-70R38"
+DEFAULT_TYRE = REAR_TYRE
 KMH = 1.0 / 3.6  # m/s per km/h
 #: Longest run (samples) a rig command accepts; the rig costs about 40 us per sample.
 MAX_SAMPLES = 2_000_000

@@ -247,3 +247,42 @@ def test_tractor_read_outs_of_a_batch() -> None:
     assert sim.seat_acceleration.shape == (3,)
     with pytest.raises(_UserError, match="tractors 0 to 1"):
         sim.tractor(2)
+
+
+def test_a_mujoco_warning_stops_the_run_naming_the_warning_and_time() -> None:
+    """MuJoCo's own counters (``MjData.warning``) are checked after every step: a spin angle
+    beyond MuJoCo's limit (1e10, finite, so the project's finiteness check passes) makes
+    ``mj_step1`` warn; the run stops there, naming the warning and the time."""
+    sim = Simulation([TractorSetup.standard(3.0)])
+    before = sim.run(0.5)
+    spin = int(sim.indices[0].spin_qposadr[2])
+    sim.data.qpos[spin] = 1e11
+    with pytest.raises(SimulationError) as info:
+        sim.run(0.5)
+    message = str(info.value)
+    assert "mjWARN_BADQPOS" in message
+    assert "MuJoCo warned at t = 0.502 s" in message
+    assert sim.time == pytest.approx(0.5 + sim.dt)  # stopped after the warned step
+    assert len(before) == 250 and len(info.value.recording) == 1
+
+
+def test_mujoco_warnings_name_their_cause_beside_the_project_check() -> None:
+    """Where the project's check fails too, its finding comes first and MuJoCo's warning is
+    named beside it."""
+    sim = Simulation([TractorSetup.standard(3.0)], compiled=False)
+    sim.run(0.1)
+    sim.data.qvel[0] = np.nan
+    with pytest.raises(SimulationError, match=r"chassis position \(MuJoCo warned: mjWARN_BADQVEL"):
+        sim.step(5)
+
+
+def test_the_compiled_loop_is_used_where_mujoco_s_library_is_found() -> None:
+    """The raw struct pointers are found (:mod:`sims.mjc`), so the loop does not fall back to
+    stepping from Python unnoticed."""
+    from sims import mjc
+
+    sim = Simulation([TractorSetup.standard(3.0)])
+    assert mjc.step_addresses() is not None
+    assert mjc.model_address(sim.model) is not None
+    assert mjc.data_address(sim.data) is not None
+    assert sim._c_addresses() is not None

@@ -129,3 +129,31 @@ def test_a_road_shorter_than_the_run_is_an_error_naming_the_key() -> None:
     # Long enough: 60 km/h for 30 s is 500 m.
     longer = scenario.with_overrides({"terrain.road_length_m": 600.0})
     assert longer.terrain().x_extent[1] > longer.reach()
+
+
+def test_the_lane_change_and_the_sine_have_fields_of_their_own() -> None:
+    """Metres go to the lane-change fields, hertz to the sine's frequency, radians to the
+    angle: no field holds another quantity's unit."""
+    lane = load_scenario("lane-change").driver()
+    assert lane.steer == "lane_change"
+    assert lane.lane_offset == pytest.approx(load_scenario("lane-change")["driver.lane_offset_m"])
+    assert lane.lane_length == pytest.approx(load_scenario("lane-change")["driver.lane_length_m"])
+    assert lane.steer_angle == 0.0 and lane.steer_rate == pytest.approx(math.radians(10.0))
+    sine = load_scenario(
+        "runout", ["driver.steer=sine", "driver.steer_frequency_hz=0.7", "driver.steer_angle_deg=3"]
+    ).driver()
+    assert sine.steer_frequency == pytest.approx(0.7)
+    assert sine.steer_angle == pytest.approx(math.radians(3.0))
+
+
+def test_driver_defaults_have_one_source() -> None:
+    """A scenario that says nothing about the driver drives as ``DriverConfig()`` does."""
+    from dataclasses import fields
+
+    from sims.driver import DriverConfig
+
+    driver = load_scenario("runout").driver()
+    default = DriverConfig()
+    for f in fields(DriverConfig):
+        if f.name != "speed_profile":
+            assert getattr(driver, f.name) == pytest.approx(getattr(default, f.name)), f.name
