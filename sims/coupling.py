@@ -162,6 +162,32 @@ C_STEER_FR = BASE_COLUMNS.index("steer_fr")
 C_DRIVE_TORQUE = BASE_COLUMNS.index("drive_torque")
 C_BRAKE_TORQUE = BASE_COLUMNS.index("brake_torque")
 N_COLUMNS = len(COLUMNS)
+#: The unit of every recorded column ("": dimensionless).
+_BASE_UNITS = {
+    "t": "s",
+    **dict.fromkeys(("x", "y", "z"), "m"),
+    **dict.fromkeys(("roll", "pitch", "yaw", "steer_fl", "steer_fr"), "rad"),
+    "speed": "m/s",
+    **dict.fromkeys(("yaw_rate", "roll_rate", "pitch_rate"), "rad/s"),
+    **dict.fromkeys(("seat_ax", "seat_ay", "seat_az"), "m/s^2"),
+    **dict.fromkeys(("drive_torque", "brake_torque"), "N m"),
+}
+_WHEEL_UNITS = {
+    "Fx": "N",
+    "Fy": "N",
+    "Fz": "N",
+    "slip": "",
+    "slip_angle": "rad",
+    "omega": "rad/s",
+    "defl_z": "m",
+    "defl_x": "m",
+    "defl_y": "m",
+    "vx": "m/s",
+}
+UNITS = {
+    **_BASE_UNITS,
+    **{f"{q}_{w}": _WHEEL_UNITS[q] for w in WHEEL_NAMES for q, _ in WHEEL_QUANTITIES},
+}
 _WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
 
 #: Sanity limits: beyond them a run stops with an error naming time, wheel and quantity.

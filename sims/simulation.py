@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -28,6 +28,7 @@ from sims import driver as drv
 from sims import mjc
 from sims.driver import DriverConfig, pack_driver
 from sims.errors import UserError
+from sims.recording import Recording
 from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
 from sims.terrain import Terrain, flat
 from sims.vehicle_model import (
@@ -93,36 +94,18 @@ class WheelState:
     rolling_moment: float  # N m
 
 
-@dataclass
-class Recording:
-    """Recorded rows ``data[row, tractor, column]`` with ``columns`` = :data:`COLUMNS`."""
-
-    data: np.ndarray
-    columns: tuple[str, ...] = cp.COLUMNS
-
-    def tractor(self, i: int = 0) -> dict[str, np.ndarray]:
-        """Column name -> time series of tractor ``i``."""
-        return {name: self.data[:, i, k] for k, name in enumerate(self.columns)}
-
-    def __len__(self) -> int:
-        return self.data.shape[0]
-
-    def write_csv(self, path: str | Path, tractor: int = 0) -> None:
-        """Write one tractor's time series as CSV (header: the column names)."""
-        np.savetxt(
-            path,
-            self.data[:, tractor, :],
-            delimiter=",",
-            header=",".join(self.columns),
-            comments="",
-            fmt="%.9g",
-        )
-
-
 def _concat(parts: list[np.ndarray], n_tractors: int) -> Recording:
     if not parts:
-        return Recording(np.zeros((0, n_tractors, cp.N_COLUMNS)))
-    return Recording(np.concatenate(parts, axis=0))
+        return Recording(np.zeros((0, n_tractors, cp.N_COLUMNS)), cp.COLUMNS, cp.UNITS)
+    return Recording(np.concatenate(parts, axis=0), cp.COLUMNS, cp.UNITS)
+
+
+class ChunkSink(Protocol):
+    """Receives a run's rows chunk by chunk (:meth:`Simulation.run`)."""
+
+    def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:
+        """``full[n, T, N_COLUMNS]``: every step of the chunk (full rate); ``recorded``: the
+        rows of it the recording keeps (every ``record_every``-th step, and a failing one)."""
 
 
 class Simulation:
@@ -455,21 +438,46 @@ class Simulation:
         record_every: int = 1,
         progress: Callable[[float, float], None] | None = None,
         chunk: float = 1.0,
+        sinks: Sequence[ChunkSink] = (),
+        keep: bool = True,
     ) -> Recording:
-        """Advance by ``duration`` (s), recording every ``record_every``-th step; ``progress``
-        is called with (simulated time done, duration) (s) after each ``chunk`` (s) of
-        simulated time. A failed check raises :class:`SimulationError` (Ctrl-C
-        :class:`RunInterrupted`), holding the rows recorded up to there."""
+        """Advance by ``duration`` (s), recording every ``record_every``-th step.
+
+        ``progress`` is called with (simulated time done, duration) (s) after each ``chunk``
+        (s) of simulated time. Each ``sinks`` member gets every chunk at full rate and its
+        recorded rows (:class:`ChunkSink`: a writer streaming to disk, running measures), so
+        nothing needs to stay in memory: ``keep=False`` returns an empty recording. A failed
+        check raises :class:`SimulationError` (Ctrl-C :class:`RunInterrupted`), holding the
+        rows kept up to there, after the sinks got the chunk that failed.
+        """
+        if record_every < 1:
+            raise UserError(f"record_every = {record_every}: must be at least 1")
         n_total = int(round(duration / self.dt))
         per_chunk = max(1, int(round(chunk / self.dt)))
         parts: list[np.ndarray] = []
         done_total = 0
+        full_rate = bool(sinks)
+        # With sinks the loop records every step (the measures need the full rate) and the
+        # recording takes every record_every-th row of it; without, the loop decimates.
+        capacity = per_chunk + 2 if full_rate else per_chunk // record_every + 2
+        buffer = np.zeros((capacity, self.n_tractors, cp.N_COLUMNS))
         try:
             while done_total < n_total:
                 n = min(per_chunk, n_total - done_total)
-                buffer = np.zeros((n // record_every + 2, self.n_tractors, cp.N_COLUMNS))
-                done, rows = self._advance(n, buffer, record_every, done_total)
-                parts.append(buffer[:rows].copy())
+                if full_rate:
+                    done, rows = self._advance(n, buffer, 1, 0)
+                    full = buffer[:rows]
+                    due = (done_total + np.arange(1, rows + 1)) % record_every == 0
+                    if self._failure() is not None:
+                        due[-1] = True  # the failing step is always recorded
+                    recorded = full[due]
+                    for sink in sinks:
+                        sink.chunk(full, recorded)
+                else:
+                    done, rows = self._advance(n, buffer, record_every, done_total)
+                    recorded = buffer[:rows]
+                if keep:
+                    parts.append(recorded.copy())
                 done_total += done
                 message = self._failure()
                 if message:

@@ -21,10 +21,15 @@ it cannot be represented faithfully and the signal holds no content there anyway
 dt = 2 ms the digital magnitude is within 0.5 % of the analogue one up to 20 Hz, 2.2 % up to
 50 Hz and 13 % at 100 Hz (bilinear frequency warping of the lower-frequency sections).
 
-Filters start from rest (zero state). A constant offset such as gravity in the z channel is
-removed by the 0.4 Hz high-pass only after a transient of a few seconds: subtract it first, or
-discard the start with ``skip_s``. ``skip_s`` is always applied *after* filtering, so the
-discarded period also absorbs the filter's start-up transient.
+Filters start from rest (zero state) at the first sample of the record and run over the whole
+of it; the evaluation window starts after the settling time (``skip_s``, applied *after*
+filtering), so the filters' start-up transient lies in the discarded period, never in the
+window. A constant offset such as gravity in the z channel is removed by the 0.4 Hz high-pass
+only after a transient of a few seconds: subtract it first, or discard the start.
+
+:class:`SeatComfort` accumulates every measure chunk by chunk (the filters are recursive: their
+state carries from one chunk to the next), so a long run is evaluated at full rate as it goes,
+in constant memory; :func:`seat_comfort` is the same evaluation of whole signals.
 
 Units: accelerations in m/s^2, ``dt`` and ``skip_s`` in s, frequencies in Hz; r.m.s. values and
 MTVV in m/s^2, VDV in m/s^1.75.
@@ -32,6 +37,7 @@ MTVV in m/s^2, VDV in m/s^1.75.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -56,6 +62,8 @@ __all__ = [
     "axis_factors",
     "vector_sum",
     "seat_comfort",
+    "WeightingFilter",
+    "SeatComfort",
 ]
 
 Q_BAND_LIMIT = 1.0 / np.sqrt(2.0)
@@ -194,6 +202,59 @@ else:  # pragma: no cover
     _sosfilt = _sosfilt_python
 
 
+if njit is not None:
+
+    @njit(cache=True)
+    def _sosfilt_state(sos: np.ndarray, x: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """The cascade over ``x`` from ``state[section, 2]`` (updated in place)."""
+        y = x.copy()
+        for j in range(sos.shape[0]):
+            b0, b1, b2 = sos[j, 0], sos[j, 1], sos[j, 2]
+            a1, a2 = sos[j, 4], sos[j, 5]
+            z1 = state[j, 0]
+            z2 = state[j, 1]
+            for i in range(y.shape[0]):
+                xi = y[i]
+                yi = b0 * xi + z1
+                z1 = b1 * xi - a1 * yi + z2
+                z2 = b2 * xi - a2 * yi
+                y[i] = yi
+            state[j, 0] = z1
+            state[j, 1] = z2
+        return y
+
+else:  # pragma: no cover
+
+    def _sosfilt_state(sos: np.ndarray, x: np.ndarray, state: np.ndarray) -> np.ndarray:
+        y = x.copy()
+        for j, row in enumerate(sos):
+            b0, b1, b2, _, a1, a2 = (float(c) for c in row)
+            z1, z2 = float(state[j, 0]), float(state[j, 1])
+            values = y.tolist()
+            for i, xi in enumerate(values):
+                yi = b0 * xi + z1
+                z1 = b1 * xi - a1 * yi + z2
+                z2 = b2 * xi - a2 * yi
+                values[i] = yi
+            state[j] = z1, z2
+            y = np.asarray(values)
+        return y
+
+
+class WeightingFilter:
+    """Frequency weighting ``kind`` at step ``dt`` (s) as a running filter: :meth:`process`
+    continues from where the last call ended (from rest at the first)."""
+
+    def __init__(self, kind: str, dt: float) -> None:
+        self.sos = weighting_sos(kind, dt)
+        self.state = np.zeros((self.sos.shape[0], 2))
+
+    def process(self, signal: np.ndarray) -> np.ndarray:
+        """The weighted continuation (m/s^2) of ``signal`` (m/s^2)."""
+        x = np.ascontiguousarray(signal, dtype=np.float64)
+        return _sosfilt_state(self.sos, x, self.state)
+
+
 def _as_signal(signal: np.ndarray) -> np.ndarray:
     x = np.ascontiguousarray(signal, dtype=np.float64)
     if x.ndim != 1 or x.size == 0:
@@ -298,6 +359,128 @@ def vector_sum(
     return float(np.sqrt((kx * awx) ** 2 + (ky * awy) ** 2 + (kz * awz) ** 2))
 
 
+class _Sums:
+    """Sums of one axis over a set of samples: count, weighted a^2, a^4, max |a_w|, unweighted
+    a^2 and max |a|."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.aw2 = 0.0
+        self.aw4 = 0.0
+        self.aw_peak = 0.0
+        self.a2 = 0.0
+        self.a_peak = 0.0
+
+    def add(self, aw: np.ndarray, a: np.ndarray) -> None:
+        if not aw.size:
+            return
+        square = aw * aw
+        self.n += aw.size
+        self.aw2 += float(np.sum(square))
+        self.aw4 += float(np.sum(square * square))
+        self.aw_peak = max(self.aw_peak, float(np.max(np.abs(aw))))
+        self.a2 += float(np.sum(a * a))
+        self.a_peak = max(self.a_peak, float(np.max(np.abs(a))))
+
+    def merged(self, other: _Sums) -> _Sums:
+        out = _Sums()
+        out.n = self.n + other.n
+        out.aw2, out.aw4 = self.aw2 + other.aw2, self.aw4 + other.aw4
+        out.aw_peak = max(self.aw_peak, other.aw_peak)
+        out.a2, out.a_peak = self.a2 + other.a2, max(self.a_peak, other.a_peak)
+        return out
+
+
+class SeatComfort:
+    """ISO 2631-1 evaluation of seat accelerations fed chunk by chunk (:meth:`add`), at step
+    ``dt`` (s), with the ``purpose`` factors of the vector sum.
+
+    The filters run over every sample from the first; the measures count the samples flagged
+    as in the evaluation window (those after the settling time). :meth:`result` gives the keys
+    of :func:`seat_comfort`; ``whole=True`` evaluates every sample instead (a run shorter than
+    its settling time).
+    """
+
+    AXES = ("x", "y", "z")
+    KINDS = {"x": "Wd", "y": "Wd", "z": "Wk"}
+    MTVV_WINDOW_S = 1.0
+
+    def __init__(self, dt: float, purpose: Purpose = "health") -> None:
+        self.dt = _check_dt(dt)
+        axis_factors(purpose)  # validates
+        self.purpose = purpose
+        self.filters = {axis: WeightingFilter(self.KINDS[axis], self.dt) for axis in self.AXES}
+        self.window = {axis: _Sums() for axis in self.AXES}
+        self.before = {axis: _Sums() for axis in self.AXES}
+        self.n_mtvv = int(round(self.MTVV_WINDOW_S / self.dt))
+        self._tail = np.zeros(0)  # the last n_mtvv - 1 weighted z squares
+        self._tail_in = np.zeros(0, dtype=bool)
+        self.mtvv_window = 0.0
+        self.mtvv_all = 0.0
+        self.any_full_window = False
+        self.any_full_window_all = False
+
+    def add(self, ax: np.ndarray, ay: np.ndarray, az: np.ndarray, in_window: np.ndarray) -> None:
+        """The next samples (m/s^2) of each axis; ``in_window``: which count in the window."""
+        raw = {"x": _as_signal(ax), "y": _as_signal(ay), "z": _as_signal(az)}
+        if len({v.size for v in raw.values()}) != 1:
+            raise ValueError("ax, ay and az must have the same length")
+        flags = np.asarray(in_window, dtype=bool)
+        for axis, a in raw.items():
+            aw = self.filters[axis].process(a)
+            self.window[axis].add(aw[flags], a[flags])
+            self.before[axis].add(aw[~flags], a[~flags])
+            if axis == "z":
+                self._running(aw * aw, flags)
+
+    def _running(self, square: np.ndarray, flags: np.ndarray) -> None:
+        """MTVV: the largest 1 s running r.m.s., over windows that start in the evaluation
+        window and over all windows."""
+        squares = np.concatenate([self._tail, square])
+        starts_in = np.concatenate([self._tail_in, flags])
+        n = self.n_mtvv
+        if n >= 1 and squares.size >= n:
+            cumulative = np.concatenate([[0.0], np.cumsum(squares)])
+            means = np.maximum((cumulative[n:] - cumulative[:-n]) / n, 0.0)
+            self.mtvv_all = max(self.mtvv_all, float(np.sqrt(means.max())))
+            self.any_full_window_all = True
+            inside = starts_in[: means.size]
+            if inside.any():
+                self.mtvv_window = max(self.mtvv_window, float(np.sqrt(means[inside].max())))
+                self.any_full_window = True
+        keep = max(n - 1, 0)
+        self._tail = squares[squares.size - keep :] if keep else np.zeros(0)
+        self._tail_in = starts_in[starts_in.size - keep :] if keep else np.zeros(0, bool)
+
+    def samples(self, whole: bool = False) -> int:
+        """Samples evaluated (of the window, or of the whole record)."""
+        sums = self.window["z"].merged(self.before["z"]) if whole else self.window["z"]
+        return sums.n
+
+    def result(self, whole: bool = False) -> dict[str, float]:
+        """The measures of :func:`seat_comfort` over the window (``whole``: every sample)."""
+        sums = {
+            axis: self.window[axis].merged(self.before[axis]) if whole else self.window[axis]
+            for axis in self.AXES
+        }
+        if sums["z"].n == 0:
+            raise ValueError("no samples in the evaluation window")
+        result: dict[str, float] = {}
+        rms = {axis: float(np.sqrt(s.aw2 / s.n)) for axis, s in sums.items()}
+        result["awx_wd"], result["awy_wd"], result["awz_wk"] = rms["x"], rms["y"], rms["z"]
+        result["av_vector_sum"] = vector_sum(rms["x"], rms["y"], rms["z"], purpose=self.purpose)
+        for axis, s in sums.items():
+            result[f"vdv_{axis}"] = float(s.aw4 * self.dt) ** 0.25
+        full = self.any_full_window_all if whole else self.any_full_window
+        result["mtvv_z"] = (self.mtvv_all if whole else self.mtvv_window) if full else math.nan
+        for axis, s in sums.items():
+            result[f"crest_{axis}"] = s.aw_peak / rms[axis] if rms[axis] > 0.0 else 0.0
+        for axis, s in sums.items():
+            result[f"rms_a{axis}"] = float(np.sqrt(s.a2 / s.n))
+            result[f"peak_a{axis}"] = s.a_peak
+        return result
+
+
 def seat_comfort(
     ax: np.ndarray,
     ay: np.ndarray,
@@ -308,7 +491,9 @@ def seat_comfort(
 ) -> dict[str, float]:
     """ISO 2631-1 summary of seat accelerations ax, ay, az (m/s^2) sampled every ``dt`` s.
 
-    The first ``skip_s`` s are discarded after weighting. Keys:
+    The signals are weighted from their first sample; the first ``skip_s`` s are discarded
+    after weighting (:class:`SeatComfort` with the samples from ``round(skip_s / dt)`` on in
+    the window). Keys:
 
     * ``awx_wd``, ``awy_wd``, ``awz_wk`` -- weighted r.m.s. per axis (m/s^2)
     * ``av_vector_sum`` -- vibration total value with the ``purpose`` factors (m/s^2)
@@ -324,25 +509,12 @@ def seat_comfort(
     raw = {"x": _as_signal(ax), "y": _as_signal(ay), "z": _as_signal(az)}
     if len({v.size for v in raw.values()}) != 1:
         raise ValueError("ax, ay and az must have the same length")
-    kinds = {"x": "Wd", "y": "Wd", "z": "Wk"}
-    weighted = {axis: _prepare(raw[axis], dt, kinds[axis], skip_s) for axis in raw}
-    unweighted = {axis: _prepare(raw[axis], dt, None, skip_s) for axis in raw}
-
-    result: dict[str, float] = {}
-    rms = {axis: float(np.sqrt(np.mean(aw * aw))) for axis, aw in weighted.items()}
-    result["awx_wd"], result["awy_wd"], result["awz_wk"] = rms["x"], rms["y"], rms["z"]
-    result["av_vector_sum"] = vector_sum(rms["x"], rms["y"], rms["z"], purpose=purpose)
-    for axis, aw in weighted.items():
-        result[f"vdv_{axis}"] = vdv(aw, dt, None)
-    n_window = int(round(1.0 / dt))
-    has_full_window = weighted["z"].size >= n_window
-    result["mtvv_z"] = (
-        running_rms_max(weighted["z"], dt, None, window_s=1.0) if has_full_window else float("nan")
-    )
-    for axis, aw in weighted.items():
-        peak = float(np.max(np.abs(aw)))
-        result[f"crest_{axis}"] = peak / rms[axis] if rms[axis] > 0.0 else 0.0
-    for axis, a in unweighted.items():
-        result[f"rms_a{axis}"] = float(np.sqrt(np.mean(a * a)))
-        result[f"peak_a{axis}"] = float(np.max(np.abs(a)))
-    return result
+    if skip_s < 0.0:
+        raise ValueError(f"skip_s must be >= 0, got {skip_s}")
+    n_skip = int(round(skip_s / dt))
+    size = raw["z"].size
+    if n_skip >= size:
+        raise ValueError(f"skip_s = {skip_s} s discards the whole {size * dt} s signal")
+    accumulator = SeatComfort(dt, purpose)
+    accumulator.add(raw["x"], raw["y"], raw["z"], np.arange(size) >= n_skip)
+    return accumulator.result()

@@ -1,14 +1,20 @@
 """Run and point metrics: one definition of every ride and wheel-load measure (SI units).
 
 A run's ``summary.json`` (:func:`run_summary`) and a sweep point's measures
-(:func:`point_metrics`, :data:`MEASURES`) are computed here, from the recorded columns of one
-tractor over the analysis window ``t >= settle``:
+(:func:`point_metrics`, :data:`MEASURES`) are computed here, over the analysis window
+``t >= settle`` (the whole run if fewer than two samples lie in it), by one accumulator,
+:class:`RunMeasures`, fed chunk by chunk: during a run it is a :class:`sims.simulation.ChunkSink`
+and sees every step at full rate whatever the recording keeps (``record_every``), in constant
+memory; after a run the same accumulator takes the recorded columns in one go.
 
 * ``seat_{ax,ay,az}_rms``: r.m.s. of the seat acceleration about its mean (m/s^2);
 * ``seat_{ax,ay,az}_peak``: the largest |seat acceleration| (m/s^2), as recorded;
 * ``{roll,pitch,yaw}_rate_rms``: r.m.s. of the body rates about their mean (rad/s);
-* ISO 2631-1 (:mod:`sims.analysis.comfort`) of the seat acceleration about its mean:
-  ``awx_wd``, ``awy_wd``, ``awz_wk``, ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75);
+* ISO 2631-1 (:mod:`sims.analysis.comfort`) of the seat acceleration, the filters run from the
+  first sample and evaluated over the window: ``awx_wd``, ``awy_wd``, ``awz_wk``,
+  ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75), when the window spans more than
+  :data:`MIN_COMFORT_WINDOW_S` and the sampling resolves the weightings
+  (:data:`MAX_COMFORT_SAMPLE_S`);
 * per wheel: dynamic load coefficient ``dlc`` (std of F_z over the static load), minimum and
   maximum load (N), lift-off fraction (share of samples with F_z <= 0).
 """
@@ -32,6 +38,9 @@ BODY_RATES = ("roll_rate", "pitch_rate", "yaw_rate")
 COMFORT_MEASURES = ("awz_wk", "awx_wd", "awy_wd", "av_vector_sum", "vdv_z", "vdv_x", "vdv_y")
 #: Shortest analysis window (s) for which the ISO 2631 measures are computed.
 MIN_COMFORT_WINDOW_S = 1.0
+#: Longest sample interval (s) for which they are: the weightings reach 100 Hz (Wk's
+#: transition at 12.5 Hz must lie well below Nyquist).
+MAX_COMFORT_SAMPLE_S = 0.01
 
 #: Measures of a sweep point, in ``sweep.csv`` order after ``speed_kmh`` and the varied keys.
 MEASURES = (
@@ -59,90 +68,223 @@ def rms_about_mean(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean((values - values.mean()) ** 2)))
 
 
-def analysis_window(t: np.ndarray, settle: float) -> np.ndarray:
-    """Mask of the samples at ``t >= settle`` (s); the whole run if fewer than two are left."""
-    window = t >= settle
-    if window.sum() < 2:
-        window = np.ones_like(t, dtype=bool)
-    return window
-
-
 def sample_interval(t: np.ndarray, default: float) -> float:
     """The recording's sample interval (s): the median step of ``t``, else ``default``."""
     return float(np.median(np.diff(t))) if len(t) > 1 else default
 
 
-def ride_measures(
-    columns: dict[str, np.ndarray], window: np.ndarray, dt: float
-) -> dict[str, float]:
-    """Seat and body-rate measures over ``window``; ISO 2631 ones when it spans more than
-    :data:`MIN_COMFORT_WINDOW_S` (``dt`` is the sample interval, s)."""
-    out: dict[str, float] = {}
-    seat = {a: columns[f"seat_{a}"][window] for a in SEAT_AXES}
-    for axis, values in seat.items():
-        out[f"seat_{axis}_rms"] = rms_about_mean(values)
-        out[f"seat_{axis}_peak"] = float(np.max(np.abs(values))) if len(values) else math.nan
-    for rate in BODY_RATES:
-        out[f"{rate}_rms"] = rms_about_mean(columns[rate][window])
-    if window.sum() * dt > MIN_COMFORT_WINDOW_S:
-        centred = {a: v - v.mean() for a, v in seat.items()}
-        iso = comfort.seat_comfort(centred["ax"], centred["ay"], centred["az"], dt)
-        out.update({f"iso2631.{k}": float(v) for k, v in iso.items()})
-    return out
+class Moments:
+    """Count, mean, sum of squared deviations (Chan's update), minimum, maximum, largest
+    magnitude and count at or below zero of a signal fed chunk by chunk."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.mean = 0.0
+        self.m2 = 0.0
+        self.low = math.inf
+        self.high = -math.inf
+        self.peak = 0.0
+        self.non_positive = 0
+
+    def add(self, x: np.ndarray) -> None:
+        """The next values."""
+        if not x.size:
+            return
+        n = x.size
+        mean = float(np.mean(x))
+        m2 = float(np.sum((x - mean) ** 2))
+        self._merge(n, mean, m2)
+        self.low = min(self.low, float(np.min(x)))
+        self.high = max(self.high, float(np.max(x)))
+        self.peak = max(self.peak, float(np.max(np.abs(x))))
+        self.non_positive += int(np.count_nonzero(x <= 0.0))
+
+    def _merge(self, n: int, mean: float, m2: float) -> None:
+        total = self.n + n
+        delta = mean - self.mean
+        self.mean += delta * n / total
+        self.m2 += m2 + delta * delta * self.n * n / total
+        self.n = total
+
+    def merged(self, other: Moments) -> Moments:
+        """The moments of both sets of values."""
+        out = Moments()
+        for part in (self, other):
+            if part.n:
+                out._merge(part.n, part.mean, part.m2)
+                out.low, out.high = min(out.low, part.low), max(out.high, part.high)
+                out.peak = max(out.peak, part.peak)
+                out.non_positive += part.non_positive
+        return out
+
+    @property
+    def std(self) -> float:
+        """Standard deviation (population; NaN for no values)."""
+        return math.sqrt(self.m2 / self.n) if self.n else math.nan
 
 
-def wheel_load_measures(
-    columns: dict[str, np.ndarray], window: np.ndarray, static_loads: np.ndarray
-) -> dict[str, dict[str, float]]:
-    """Per wheel: min and max load (N), dynamic load coefficient, lift-off fraction."""
-    loads = {}
-    for j, w in enumerate(WHEELS):
-        fz = columns[f"Fz_{w}"][window]
-        loads[w] = {
-            "min_n": float(fz.min()),
-            "max_n": float(fz.max()),
-            "dynamic_load_coefficient": float(fz.std() / static_loads[j]),
-            "lift_off_fraction": float(np.mean(fz <= 0.0)),
+_MOMENT_COLUMNS = (
+    *(f"seat_{a}" for a in SEAT_AXES),
+    *BODY_RATES,
+    *(f"Fz_{w}" for w in WHEELS),
+)
+
+
+class RunMeasures:
+    """Every measure of one tractor's run, accumulated over its samples in order.
+
+    ``settle`` (s) starts the analysis window; ``dt`` (s) is the interval of the samples fed;
+    ``static_loads`` (N, fl, fr, rl, rr) scale the dynamic load coefficients. Feed it with
+    :meth:`add` (one tractor's columns) or, as a :class:`sims.simulation.ChunkSink`, with
+    :meth:`chunk` (the run's full-rate rows, tractor ``tractor``).
+    """
+
+    def __init__(
+        self,
+        settle: float,
+        dt: float,
+        static_loads: np.ndarray,
+        tractor: int = 0,
+        columns: tuple[str, ...] | None = None,
+    ) -> None:
+        self.settle = float(settle)
+        self.dt = float(dt)
+        self.static_loads = np.asarray(static_loads, dtype=float)
+        self.tractor = tractor
+        if columns is None:
+            from sims.coupling import COLUMNS
+
+            columns = COLUMNS
+        self.index = {name: k for k, name in enumerate(columns)}
+        self.window = {c: Moments() for c in _MOMENT_COLUMNS}
+        self.before = {c: Moments() for c in _MOMENT_COLUMNS}
+        resolvable = math.isfinite(self.dt) and 0.0 < self.dt <= MAX_COMFORT_SAMPLE_S
+        self.comfort = comfort.SeatComfort(self.dt) if resolvable else None
+        self.first: dict[str, float] = {}
+        self.last: dict[str, float] = {}
+
+    def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:  # noqa: ARG002
+        """A chunk of a run: ``full[n, T, column]`` at full rate (``recorded`` is not used)."""
+        rows = full[:, self.tractor, :]
+        self.add({name: rows[:, k] for name, k in self.index.items()})
+
+    def add(self, columns: dict[str, np.ndarray]) -> None:
+        """The next samples of the tractor's columns (at least those the measures use)."""
+        t = np.asarray(columns["t"])
+        if not t.size:
+            return
+        if not self.first:
+            self.first = {k: float(columns[k][0]) for k in ("t", "x") if k in columns}
+        self.last = {k: float(columns[k][-1]) for k in ("t", "x", "speed") if k in columns}
+        inside = t >= self.settle
+        for name in _MOMENT_COLUMNS:
+            values = np.asarray(columns[name])
+            self.window[name].add(values[inside])
+            self.before[name].add(values[~inside])
+        if self.comfort is not None:
+            seat = [np.asarray(columns[f"seat_{a}"]) for a in SEAT_AXES]
+            if all(np.all(np.isfinite(s)) for s in seat):
+                self.comfort.add(*seat, inside)
+            else:  # a failed run's last row: no comfort figures from it on
+                self.comfort = None
+
+    def _stats(self, whole: bool) -> dict[str, Moments]:
+        if whole:
+            return {c: self.window[c].merged(self.before[c]) for c in _MOMENT_COLUMNS}
+        return self.window
+
+    @property
+    def whole_run(self) -> bool:
+        """True where the window holds fewer than two samples: the whole run is evaluated."""
+        return self.window["seat_az"].n < 2
+
+    def ride(self) -> dict[str, float]:
+        """Seat and body-rate measures, and ``iso2631.<key>`` ones where computed."""
+        whole = self.whole_run
+        stats = self._stats(whole)
+        out: dict[str, float] = {}
+        for axis in SEAT_AXES:
+            s = stats[f"seat_{axis}"]
+            out[f"seat_{axis}_rms"] = s.std
+            out[f"seat_{axis}_peak"] = s.peak if s.n else math.nan
+        for rate in BODY_RATES:
+            out[f"{rate}_rms"] = stats[rate].std
+        if self.comfort is not None:
+            n = self.comfort.samples(whole)
+            if n * self.dt > MIN_COMFORT_WINDOW_S:
+                iso = self.comfort.result(whole)
+                out.update({f"iso2631.{k}": float(v) for k, v in iso.items()})
+        return out
+
+    def wheel_loads(self) -> dict[str, dict[str, float]]:
+        """Per wheel: min and max load (N), dynamic load coefficient, lift-off fraction."""
+        stats = self._stats(self.whole_run)
+        loads = {}
+        for j, w in enumerate(WHEELS):
+            s = stats[f"Fz_{w}"]
+            loads[w] = {
+                "min_n": s.low if s.n else math.nan,
+                "max_n": s.high if s.n else math.nan,
+                "dynamic_load_coefficient": s.std / self.static_loads[j],
+                "lift_off_fraction": s.non_positive / s.n if s.n else math.nan,
+            }
+        return loads
+
+    def point(self) -> dict[str, float]:
+        """The :data:`MEASURES` of a sweep point."""
+        ride = self.ride()
+        out = {m: ride.get(m, math.nan) for m in MEASURES[:8]}
+        for m in COMFORT_MEASURES:
+            out[m] = ride.get(f"iso2631.{m}", math.nan)
+        for w, load in self.wheel_loads().items():
+            out[f"dlc_{w}"] = load["dynamic_load_coefficient"]
+            out[f"fz_min_{w}"] = load["min_n"]
+            out[f"lift_off_{w}"] = load["lift_off_fraction"]
+        return out
+
+    def summary(self, sim: Simulation) -> dict[str, Any]:
+        """The summary of the run of ``sim``'s tractor (``summary.json`` without the run's
+        bookkeeping)."""
+        i = self.tractor
+        static = sim.static_wheel_loads(i)
+        seen = bool(self.last)
+        out: dict[str, Any] = {
+            "mass_kg": sim.mass(i),
+            "weight_n": sim.mass(i) * sim.gravity,
+            "static_wheel_load_n": {w: float(static[j]) for j, w in enumerate(WHEELS)},
+            "duration_s": self.last["t"] if seen else 0.0,
+            "analysis_from_s": self.settle,
+            "final_speed_kmh": self.last["speed"] * 3.6 if seen else math.nan,
+            "distance_m": self.last["x"] - self.first["x"] if seen else 0.0,
         }
-    return loads
+        ride = self.ride()
+        iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}
+        out.update({k: v for k, v in ride.items() if not k.startswith("iso2631.")})
+        if iso:
+            out["iso2631"] = iso
+        out["wheel_loads"] = self.wheel_loads()
+        return out
 
 
 def point_metrics(
     columns: dict[str, np.ndarray], static_loads: np.ndarray, settle: float
 ) -> dict[str, float]:
     """The :data:`MEASURES` of one sweep point from its columns over ``t >= settle`` (SI)."""
-    window = analysis_window(columns["t"], settle)
-    ride = ride_measures(columns, window, sample_interval(columns["t"], math.nan))
-    out = {m: ride.get(m, ride.get(f"iso2631.{m}", math.nan)) for m in MEASURES[:8]}
-    for m in COMFORT_MEASURES:
-        out[m] = ride.get(f"iso2631.{m}", math.nan)
-    for w, load in wheel_load_measures(columns, window, static_loads).items():
-        out[f"dlc_{w}"] = load["dynamic_load_coefficient"]
-        out[f"fz_min_{w}"] = load["min_n"]
-        out[f"lift_off_{w}"] = load["lift_off_fraction"]
-    return out
+    measures = RunMeasures(settle, sample_interval(columns["t"], math.nan), static_loads)
+    measures.add(columns)
+    return measures.point()
 
 
 def run_summary(
     sim: Simulation, recording: Recording, settle: float, tractor: int = 0
 ) -> dict[str, Any]:
-    """The summary of one tractor's run; vibration measures over ``t >= settle`` (s)."""
+    """The summary of one tractor's recorded run; vibration measures over ``t >= settle`` (s).
+
+    From the recording as kept: decimated rows (``record_every > 1``) give decimated
+    measures; a run streams a :class:`RunMeasures` instead for full-rate figures."""
     r = recording.tractor(tractor)
-    window = analysis_window(r["t"], settle)
-    static = sim.static_wheel_loads(tractor)
-    out: dict[str, Any] = {
-        "mass_kg": sim.mass(tractor),
-        "weight_n": sim.mass(tractor) * sim.gravity,
-        "static_wheel_load_n": {w: float(static[j]) for j, w in enumerate(WHEELS)},
-        "duration_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
-        "analysis_from_s": float(settle),
-        "final_speed_kmh": float(r["speed"][-1] * 3.6) if len(r["t"]) else math.nan,
-        "distance_m": float(r["x"][-1] - r["x"][0]) if len(r["t"]) else 0.0,
-    }
-    ride = ride_measures(r, window, sample_interval(r["t"], sim.dt))
-    iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}
-    out.update({k: v for k, v in ride.items() if not k.startswith("iso2631.")})
-    if iso:
-        out["iso2631"] = iso
-    out["wheel_loads"] = wheel_load_measures(r, window, static)
-    return out
+    measures = RunMeasures(
+        settle, sample_interval(r["t"], sim.dt), sim.static_wheel_loads(tractor), tractor
+    )
+    measures.add(r)
+    return measures.summary(sim)

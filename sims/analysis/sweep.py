@@ -2,7 +2,8 @@
 
 A sweep is a grid: driving speeds times the product of ``--vary`` dimensions (scenario keys with
 lists of values). Every point is one steady run of the scenario: settling first, then an
-analysis window, from which :func:`point_metrics` takes the ride and wheel-load measures.
+analysis window, over which :class:`RunMeasures` takes the ride and wheel-load measures at
+full rate as the run goes.
 
 Scale: points that share the terrain and the time settings run as one batch, many tractors in
 one MjModel, so one physics step and one tyre-kernel call serve them all. Batches go to local
@@ -27,7 +28,7 @@ from typing import Any
 
 from sims.analysis.executors import DaskExecutor, LocalExecutor
 from sims.analysis.grid import Point, SweepResult
-from sims.analysis.metrics import point_metrics
+from sims.analysis.metrics import RunMeasures
 from sims.analysis.sweep_files import write_atomic, write_csv
 from sims.errors import UserError
 
@@ -95,12 +96,14 @@ def run_points(
                 timestep=first["timestep_s"],
                 footprint_samples=first["footprint_samples"],
             )
-            recording = sim.run(first.duration, record_every=first["record_every"])
+            # Every point's measures at full rate as the run goes; no recording is kept.
+            measures = [
+                RunMeasures(first.settle, sim.dt, sim.static_wheel_loads(k), tractor=k)
+                for k in range(len(runnable))
+            ]
+            sim.run(first.duration, first["record_every"], sinks=measures, keep=False)
             for k, i in enumerate(runnable):
-                metrics = point_metrics(
-                    recording.tractor(k), sim.static_wheel_loads(k), first.settle
-                )
-                results[i] = {"status": "ok", "error": "", **metrics}
+                results[i] = {"status": "ok", "error": "", **measures[k].point()}
         except UserError as err:
             if len(runnable) == 1:
                 results[runnable[0]] = failed(err)

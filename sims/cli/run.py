@@ -1,9 +1,13 @@
 """``tractor-sim run SCENARIO``: drive the tractor through a scenario, headless.
 
-Writes ``DIR/timeseries.csv`` (columns of :data:`sims.coupling.COLUMNS`, SI units),
+Writes ``DIR/timeseries.csv`` (columns of :data:`sims.coupling.COLUMNS`, SI units; or
+``timeseries.parquet`` with ``--format parquet``, the units in its metadata),
 ``DIR/summary.json`` and PNG plots, shows a progress bar for long runs and prints a short
-summary. A run that turns non-finite stops with an error naming time, wheel and quantity; the
-data up to there is written first.
+summary. The time series goes to disk chunk by chunk as the run goes (memory stays flat
+however long the run; a killed run leaves every finished second); ``summary.json`` comes at
+the end, its measures taken at full rate whatever ``record_every`` keeps. A run that turns
+non-finite stops with an error naming time, wheel and quantity; the data up to there is
+written first.
 """
 
 from __future__ import annotations
@@ -31,6 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="time-series file format (default csv: timeseries.csv; parquet: timeseries.parquet)",
+    )
+    parser.add_argument(
         "--video", type=Path, default=None, help="also render an MP4 video of the run to FILE"
     )
     parser.set_defaults(func=run)
@@ -50,8 +60,10 @@ def run(args: argparse.Namespace) -> int:
         from sims.viz.gl import gl_backend
 
         gl_backend()
-    from sims.analysis.metrics import run_summary
+    from sims.analysis.metrics import RunMeasures
     from sims.cli.progress import Progress
+    from sims.coupling import COLUMNS, UNITS
+    from sims.recording import SUMMARY_NAME, open_writer
     from sims.scenario import load_scenario
     from sims.simulation import RunInterrupted, SimulationError
 
@@ -66,40 +78,53 @@ def run(args: argparse.Namespace) -> int:
 
         render_scenario(scenario, args.video, progress=Progress("render", unit="s simulated"))
     sim = scenario.build()
+    (out / SUMMARY_NAME).unlink(missing_ok=True)  # written again when the run is done
+    series_path = out / f"timeseries.{args.format}"
+    writer = open_writer(series_path, COLUMNS, UNITS, args.format)
+    measures = RunMeasures(scenario.settle, sim.dt, sim.static_wheel_loads())
+    sinks: list = [writer, measures]
+    plot_sink = None
+    if not args.no_plots:
+        from sims.viz.run_plot import RunPlotSink
+
+        plot_sink = RunPlotSink(scenario.duration)
+        sinks.append(plot_sink)
     progress = Progress(f"{scenario.name}", unit="s simulated")
     failure: SimulationError | None = None
     try:
-        recording = sim.run(
-            scenario.duration, record_every=scenario["record_every"], progress=progress
+        sim.run(
+            scenario.duration,
+            record_every=scenario["record_every"],
+            progress=progress,
+            sinks=sinks,
+            keep=False,
         )
     except SimulationError as err:
         failure = err
-        recording = err.recording
-    except RunInterrupted as interrupted:  # Ctrl-C: keep what was simulated, then stop
+    except RunInterrupted:  # Ctrl-C: keep what was simulated, then stop
         progress.close()
-        if len(interrupted.recording):
-            interrupted.recording.write_csv(out / "timeseries.csv")
-            print(f"interrupted: wrote the {len(interrupted.recording)} rows done so far")
+        writer.close()
+        print(f"interrupted: wrote the {writer.rows} rows done so far to {series_path}")
         raise
     finally:
         progress.close()
-    if recording is None or len(recording) == 0:
+        writer.close()
+    if writer.rows == 0:
         raise failure or UserError("the run recorded nothing")
-    recording.write_csv(out / "timeseries.csv")
-    columns = recording.tractor(0)
-    summary = run_summary(sim, recording, scenario.settle)
+    summary = measures.summary(sim)
     summary["scenario"] = scenario.name
     summary["source"] = scenario.source
     summary["overrides"] = overrides
     summary["completed"] = failure is None
+    summary["rows"] = writer.rows
     if failure is not None:
         summary["error"] = str(failure)
-    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
+    (out / SUMMARY_NAME).write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
     plots = []
-    if not args.no_plots:
+    if plot_sink is not None:
         from sims.viz.run_plot import plot_run
 
-        plots = plot_run(columns, f"{scenario.name}: {scenario['description']}", out)
+        plots = plot_run(plot_sink.series(), f"{scenario.name}: {scenario['description']}", out)
     duration, mass = summary["duration_s"], summary["mass_kg"]
     print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
     speed, distance = summary["final_speed_kmh"], summary["distance_m"]
@@ -115,10 +140,7 @@ def run(args: argparse.Namespace) -> int:
         "  min wheel load: "
         + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
     )
-    print(
-        f"  wrote {out / 'timeseries.csv'}, {out / 'summary.json'}"
-        + "".join(f", {p}" for p in plots)
-    )
+    print(f"  wrote {series_path}, {out / SUMMARY_NAME}" + "".join(f", {p}" for p in plots))
     if failure is not None:
         raise failure
     return 0
