@@ -733,7 +733,7 @@ def post_step(
     return rows, failed
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance(
     step1: np.uint64,
     step2: np.uint64,
@@ -752,8 +752,8 @@ def advance(
     record_every: int,
     record_offset: int,
 ) -> int:
-    """Run ``n_steps`` coupled steps of ``dt`` (s) from ``t0`` (s) in compiled code; returns
-    the steps done.
+    """Run ``n_steps`` coupled steps of ``dt`` (s) from ``t0`` (s) in compiled code, without
+    the GIL (a recording writer's thread works meanwhile); returns the steps done.
 
     ``step1``, ``step2``: the addresses of ``mj_step1`` and ``mj_step2``, ``model_ptr`` and
     ``data_ptr`` those of the ``mjModel`` and ``mjData`` (:mod:`sims.mjc`); ``gravity`` (m/s^2)

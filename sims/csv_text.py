@@ -1,4 +1,4 @@
-"""Rows of floats as CSV text, compiled: the ``%.9g`` format at about 20 times ``numpy.savetxt``.
+"""Rows of floats as CSV text, compiled: the ``%.9g`` format, many times faster than ``savetxt``.
 
 :func:`format_rows` writes a block of rows into a byte buffer the way C's ``printf("%.9g")``
 prints each value: 9 significant digits, fixed notation for decimal exponents -4 to 8 and
@@ -22,12 +22,15 @@ DIGITS = 9
 MAX_VALUE_BYTES = 24
 
 _POWERS = np.array([10.0**k for k in range(23)])  # exact in float64
+_TEN_FIRST = -330
+_TEN_LAST = 309
+_TEN = np.array([float(f"1e{k}") for k in range(_TEN_FIRST, _TEN_LAST)])  # correctly rounded
 _INT_POWERS = np.array([10**k for k in range(10)], dtype=np.int64)
 _LOW = 10**8
 _HIGH = 10**9
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _scale(a: float, k: int) -> float:
     """``a * 10**k`` with exact powers of ten (one rounding for |k| <= 22)."""
     while k > 22:
@@ -39,16 +42,19 @@ def _scale(a: float, k: int) -> float:
     return a * _POWERS[k] if k >= 0 else a / _POWERS[-k]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _digits(buf: np.ndarray, pos: int, value: int, width: int) -> int:
     """``value`` as ``width`` decimal digits (zero-padded) at ``buf[pos:]``."""
+    v = np.uint32(value)  # < 10**9: unsigned 32-bit division by a constant is a multiply
+    ten = np.uint32(10)
     for i in range(width - 1, -1, -1):
-        buf[pos + i] = 48 + value % 10
-        value //= 10
+        q = v // ten
+        buf[pos + i] = np.uint8(48 + (v - q * ten))
+        v = q
     return pos + width
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def format_value(x: float, buf: np.ndarray, pos: int) -> int:
     """Write ``x`` as ``%.9g`` text into ``buf`` from ``pos``; returns the position after it."""
     if x != x:
@@ -64,14 +70,18 @@ def format_value(x: float, buf: np.ndarray, pos: int) -> int:
     if a == math.inf:
         buf[pos], buf[pos + 1], buf[pos + 2] = 105, 110, 102  # inf
         return pos + 3
-    e = int(math.floor(math.log10(a)))
-    digits = int(math.floor(_scale(a, DIGITS - 1 - e) + 0.5))
+    # The decimal exponent from the binary one (log10(2) = 0.30103), corrected by one
+    # comparison with the power of ten.
+    e = int(math.floor((math.frexp(a)[1] - 1) * 0.30102999566398120))
+    if e + 1 < _TEN_LAST and a >= _TEN[e + 1 - _TEN_FIRST]:
+        e += 1
+    digits = int(_scale(a, DIGITS - 1 - e) + 0.5)
     if digits < _LOW:  # log10 overestimated the exponent
         e -= 1
-        digits = int(math.floor(_scale(a, DIGITS - 1 - e) + 0.5))
+        digits = int(_scale(a, DIGITS - 1 - e) + 0.5)
     if digits >= _HIGH:  # rounded up to the next power of ten (or log10 underestimated)
         e += 1
-        digits = int(math.floor(_scale(a, DIGITS - 1 - e) + 0.5))
+        digits = int(_scale(a, DIGITS - 1 - e) + 0.5)
         if digits >= _HIGH:
             digits = _LOW
     n = DIGITS  # significant digits left after dropping trailing zeros
@@ -108,7 +118,7 @@ def format_value(x: float, buf: np.ndarray, pos: int) -> int:
     return _digits(buf, pos + 2, exponent, 3 if exponent >= 100 else 2)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def format_rows(rows: np.ndarray, buf: np.ndarray) -> int:
     """Write ``rows[n, c]`` as CSV lines (``,`` between values, ``\\n`` after each row) into
     ``buf`` (at least ``n * c * MAX_VALUE_BYTES`` bytes); returns the bytes written."""

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import warnings
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -143,8 +144,11 @@ class Recording:
 class RecordingWriter:
     """Rows of one tractor to ``path``, chunk by chunk (:meth:`write`), CSV or Parquet.
 
-    Use as a context manager or call :meth:`close`; each :meth:`write` reaches the disk
-    before it returns (flushed), so a killed run keeps every finished chunk.
+    Use as a context manager or call :meth:`close`. Each chunk is flushed to the file once
+    written; with ``background`` (the default) a worker thread formats and writes it while the
+    caller goes on (the run simulates the next chunk; both release the GIL), and
+    :meth:`write` first waits for the chunk before, so at most one chunk is ever in flight: a
+    killed run keeps every chunk but the last one handed over.
     """
 
     def __init__(
@@ -154,6 +158,7 @@ class RecordingWriter:
         units: dict[str, str] | None = None,
         format: str | None = None,
         tractor: int = 0,
+        background: bool = True,
     ) -> None:
         """``columns``: the names; ``units``: column -> unit (stored in Parquet's metadata);
         ``format``: ``csv`` or ``parquet`` (default: from the extension); ``tractor``: whose
@@ -164,6 +169,8 @@ class RecordingWriter:
         self.units = dict(units or {})
         self.format = format_of(self.path, format)
         self.rows = 0
+        self._worker = ThreadPoolExecutor(1, "recording") if background else None
+        self._pending: Future | None = None
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream: Any = None
         if self.format == "csv":
@@ -186,12 +193,26 @@ class RecordingWriter:
             self._stream = pa.ipc.new_stream(self._file, self._schema)
 
     def write(self, rows: np.ndarray) -> None:
-        """Append ``rows[n, len(columns)]`` and flush them to the file."""
-        rows = np.asarray(rows, dtype=np.float64)
+        """Append ``rows[n, len(columns)]`` (flushed to the file when written)."""
+        rows = np.array(rows, dtype=np.float64)  # a copy: the caller may reuse its buffer
         if rows.ndim != 2 or rows.shape[1] != len(self.columns):
             raise ValueError(f"rows must be [n, {len(self.columns)}], got {rows.shape}")
         if not len(rows):
             return
+        self._wait()
+        if self._worker is None:
+            self._write_now(rows)
+        else:
+            self._pending = self._worker.submit(self._write_now, rows)
+        self.rows += len(rows)
+
+    def _wait(self) -> None:
+        """Until the chunk in flight is written (its error raised here)."""
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            pending.result()
+
+    def _write_now(self, rows: np.ndarray) -> None:
         if self.format == "csv":
             self._file.write(rows_text(rows))
         else:
@@ -202,7 +223,6 @@ class RecordingWriter:
             )
             self._stream.write_batch(batch)
         self._file.flush()
-        self.rows += len(rows)
 
     def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:  # noqa: ARG002
         """As a :class:`sims.simulation.ChunkSink`: the recorded rows of the tractor."""
@@ -212,6 +232,11 @@ class RecordingWriter:
         """Finish the file (Parquet: convert the partial stream and remove it)."""
         if self._file.closed:
             return
+        try:
+            self._wait()
+        finally:
+            if self._worker is not None:
+                self._worker.shutdown()
         if self.format == "csv":
             self._file.close()
             return
@@ -267,11 +292,7 @@ def pa_buffer(data: bytes) -> Any:
 
 
 def _units_of(schema: Any) -> dict[str, str]:
-    return {
-        f.name: (f.metadata or {}).get(b"unit", b"").decode()
-        for f in schema
-        if (f.metadata or {}).get(b"unit")
-    }
+    return {f.name: f.metadata[b"unit"].decode() for f in schema if b"unit" in (f.metadata or {})}
 
 
 def _table_rows(table: Any) -> np.ndarray:

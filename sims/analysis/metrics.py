@@ -74,55 +74,58 @@ def sample_interval(t: np.ndarray, default: float) -> float:
 
 
 class Moments:
-    """Count, mean, sum of squared deviations (Chan's update), minimum, maximum, largest
-    magnitude and count at or below zero of a signal fed chunk by chunk."""
+    """Per column of a block of signals fed chunk by chunk (``add(values[n, k])``): count,
+    mean, sum of squared deviations (Chan's update), minimum, maximum, largest magnitude and
+    count at or below zero."""
 
-    def __init__(self) -> None:
+    def __init__(self, k: int) -> None:
         self.n = 0
-        self.mean = 0.0
-        self.m2 = 0.0
-        self.low = math.inf
-        self.high = -math.inf
-        self.peak = 0.0
-        self.non_positive = 0
+        self.mean = np.zeros(k)
+        self.m2 = np.zeros(k)
+        self.low = np.full(k, math.inf)
+        self.high = np.full(k, -math.inf)
+        self.peak = np.zeros(k)
+        self.non_positive = np.zeros(k, dtype=np.int64)
 
     def add(self, x: np.ndarray) -> None:
-        """The next values."""
-        if not x.size:
+        """The next rows ``x[n, k]``."""
+        if not len(x):
             return
-        n = x.size
-        mean = float(np.mean(x))
-        m2 = float(np.sum((x - mean) ** 2))
-        self._merge(n, mean, m2)
-        self.low = min(self.low, float(np.min(x)))
-        self.high = max(self.high, float(np.max(x)))
-        self.peak = max(self.peak, float(np.max(np.abs(x))))
-        self.non_positive += int(np.count_nonzero(x <= 0.0))
+        mean = x.mean(axis=0)
+        m2 = ((x - mean) ** 2).sum(axis=0)
+        self._merge(len(x), mean, m2)
+        low, high = x.min(axis=0), x.max(axis=0)
+        self.low = np.minimum(self.low, low)
+        self.high = np.maximum(self.high, high)
+        self.peak = np.maximum(self.peak, np.maximum(-low, high))
+        self.non_positive += np.count_nonzero(x <= 0.0, axis=0)
 
-    def _merge(self, n: int, mean: float, m2: float) -> None:
+    def _merge(self, n: int, mean: np.ndarray, m2: np.ndarray) -> None:
         total = self.n + n
         delta = mean - self.mean
-        self.mean += delta * n / total
-        self.m2 += m2 + delta * delta * self.n * n / total
+        self.mean = self.mean + delta * (n / total)
+        self.m2 = self.m2 + m2 + delta * delta * (self.n * n / total)
         self.n = total
 
     def merged(self, other: Moments) -> Moments:
-        """The moments of both sets of values."""
-        out = Moments()
+        """The moments of both sets of rows."""
+        out = Moments(len(self.mean))
         for part in (self, other):
             if part.n:
                 out._merge(part.n, part.mean, part.m2)
-                out.low, out.high = min(out.low, part.low), max(out.high, part.high)
-                out.peak = max(out.peak, part.peak)
-                out.non_positive += part.non_positive
+                out.low = np.minimum(out.low, part.low)
+                out.high = np.maximum(out.high, part.high)
+                out.peak = np.maximum(out.peak, part.peak)
+                out.non_positive = out.non_positive + part.non_positive
         return out
 
     @property
-    def std(self) -> float:
-        """Standard deviation (population; NaN for no values)."""
-        return math.sqrt(self.m2 / self.n) if self.n else math.nan
+    def std(self) -> np.ndarray:
+        """Standard deviation per column (population; NaN for no rows)."""
+        return np.sqrt(self.m2 / self.n) if self.n else np.full(len(self.mean), math.nan)
 
 
+#: The columns whose moments the measures take.
 _MOMENT_COLUMNS = (
     *(f"seat_{a}" for a in SEAT_AXES),
     *BODY_RATES,
@@ -156,8 +159,10 @@ class RunMeasures:
 
             columns = COLUMNS
         self.index = {name: k for k, name in enumerate(columns)}
-        self.window = {c: Moments() for c in _MOMENT_COLUMNS}
-        self.before = {c: Moments() for c in _MOMENT_COLUMNS}
+        self.moment_index = np.array([self.index[c] for c in _MOMENT_COLUMNS])
+        self.column = {c: k for k, c in enumerate(_MOMENT_COLUMNS)}  # -> block column
+        self.window = Moments(len(_MOMENT_COLUMNS))
+        self.before = Moments(len(_MOMENT_COLUMNS))
         resolvable = math.isfinite(self.dt) and 0.0 < self.dt <= MAX_COMFORT_SAMPLE_S
         self.comfort = comfort.SeatComfort(self.dt) if resolvable else None
         self.first: dict[str, float] = {}
@@ -166,10 +171,15 @@ class RunMeasures:
     def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:  # noqa: ARG002
         """A chunk of a run: ``full[n, T, column]`` at full rate (``recorded`` is not used)."""
         rows = full[:, self.tractor, :]
-        self.add({name: rows[:, k] for name, k in self.index.items()})
+        columns = {name: rows[:, k] for name, k in self.index.items()}
+        self._add(columns, rows[:, self.moment_index])
 
     def add(self, columns: dict[str, np.ndarray]) -> None:
         """The next samples of the tractor's columns (at least those the measures use)."""
+        block = np.column_stack([np.asarray(columns[c], dtype=float) for c in _MOMENT_COLUMNS])
+        self._add(columns, block)
+
+    def _add(self, columns: dict[str, np.ndarray], block: np.ndarray) -> None:
         t = np.asarray(columns["t"])
         if not t.size:
             return
@@ -177,10 +187,13 @@ class RunMeasures:
             self.first = {k: float(columns[k][0]) for k in ("t", "x") if k in columns}
         self.last = {k: float(columns[k][-1]) for k in ("t", "x", "speed") if k in columns}
         inside = t >= self.settle
-        for name in _MOMENT_COLUMNS:
-            values = np.asarray(columns[name])
-            self.window[name].add(values[inside])
-            self.before[name].add(values[~inside])
+        if inside.all():
+            self.window.add(block)
+        elif not inside.any():
+            self.before.add(block)
+        else:
+            self.window.add(block[inside])
+            self.before.add(block[~inside])
         if self.comfort is not None:
             seat = [np.asarray(columns[f"seat_{a}"]) for a in SEAT_AXES]
             if all(np.all(np.isfinite(s)) for s in seat):
@@ -188,27 +201,26 @@ class RunMeasures:
             else:  # a failed run's last row: no comfort figures from it on
                 self.comfort = None
 
-    def _stats(self, whole: bool) -> dict[str, Moments]:
-        if whole:
-            return {c: self.window[c].merged(self.before[c]) for c in _MOMENT_COLUMNS}
-        return self.window
+    def _stats(self, whole: bool) -> Moments:
+        return self.window.merged(self.before) if whole else self.window
 
     @property
     def whole_run(self) -> bool:
         """True where the window holds fewer than two samples: the whole run is evaluated."""
-        return self.window["seat_az"].n < 2
+        return self.window.n < 2
 
     def ride(self) -> dict[str, float]:
         """Seat and body-rate measures, and ``iso2631.<key>`` ones where computed."""
         whole = self.whole_run
         stats = self._stats(whole)
         out: dict[str, float] = {}
+        std = stats.std
         for axis in SEAT_AXES:
-            s = stats[f"seat_{axis}"]
-            out[f"seat_{axis}_rms"] = s.std
-            out[f"seat_{axis}_peak"] = s.peak if s.n else math.nan
+            k = self.column[f"seat_{axis}"]
+            out[f"seat_{axis}_rms"] = float(std[k])
+            out[f"seat_{axis}_peak"] = float(stats.peak[k]) if stats.n else math.nan
         for rate in BODY_RATES:
-            out[f"{rate}_rms"] = stats[rate].std
+            out[f"{rate}_rms"] = float(std[self.column[rate]])
         if self.comfort is not None:
             n = self.comfort.samples(whole)
             if n * self.dt > MIN_COMFORT_WINDOW_S:
@@ -218,15 +230,16 @@ class RunMeasures:
 
     def wheel_loads(self) -> dict[str, dict[str, float]]:
         """Per wheel: min and max load (N), dynamic load coefficient, lift-off fraction."""
-        stats = self._stats(self.whole_run)
+        s = self._stats(self.whole_run)
+        std = s.std
         loads = {}
         for j, w in enumerate(WHEELS):
-            s = stats[f"Fz_{w}"]
+            k = self.column[f"Fz_{w}"]
             loads[w] = {
-                "min_n": s.low if s.n else math.nan,
-                "max_n": s.high if s.n else math.nan,
-                "dynamic_load_coefficient": s.std / self.static_loads[j],
-                "lift_off_fraction": s.non_positive / s.n if s.n else math.nan,
+                "min_n": float(s.low[k]) if s.n else math.nan,
+                "max_n": float(s.high[k]) if s.n else math.nan,
+                "dynamic_load_coefficient": float(std[k] / self.static_loads[j]),
+                "lift_off_fraction": float(s.non_positive[k] / s.n) if s.n else math.nan,
             }
         return loads
 
