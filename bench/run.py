@@ -18,6 +18,7 @@ SECTIONS: list[str] = [
     "bench.kernel_bench",
     "bench.tractor_bench",
     "bench.batch_bench",
+    "bench.recording_bench",
     "bench.render_bench",
 ]
 

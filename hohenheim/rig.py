@@ -39,6 +39,22 @@ COLUMNS = (
     "v_sl_x",
     "v_sl_y",
 )
+#: The unit of every column ("": dimensionless).
+UNITS = {
+    "t": "s",
+    "v_x": "m/s",
+    "v_y": "m/s",
+    "omega": "rad/s",
+    "slip": "",
+    "slip_angle_deg": "deg",
+    "F_x": "N",
+    "F_y": "N",
+    "F_z": "N",
+    "f_x": "m",
+    "f_y": "m",
+    "v_sl_x": "m/s",
+    "v_sl_y": "m/s",
+}
 
 
 @dataclass(frozen=True)

@@ -144,11 +144,12 @@ class Recording:
 class RecordingWriter:
     """Rows of one tractor to ``path``, chunk by chunk (:meth:`write`), CSV or Parquet.
 
-    Use as a context manager or call :meth:`close`. Each chunk is flushed to the file once
-    written; with ``background`` (the default) a worker thread formats and writes it while the
-    caller goes on (the run simulates the next chunk; both release the GIL), and
-    :meth:`write` first waits for the chunk before, so at most one chunk is ever in flight: a
-    killed run keeps every chunk but the last one handed over.
+    Use as a context manager or call :meth:`close`. Each chunk is flushed to the file
+    before :meth:`write` returns, so a killed run keeps every chunk handed over. With
+    ``background`` a worker thread formats and writes each chunk while the caller goes on
+    (the run simulates the next chunk; both release the GIL), :meth:`write` first waiting for
+    the chunk before (at most one in flight). That pays only where a core is idle: on a busy
+    machine the thread competes with the caller, so it is off by default.
     """
 
     def __init__(
@@ -158,7 +159,7 @@ class RecordingWriter:
         units: dict[str, str] | None = None,
         format: str | None = None,
         tractor: int = 0,
-        background: bool = True,
+        background: bool = False,
     ) -> None:
         """``columns``: the names; ``units``: column -> unit (stored in Parquet's metadata);
         ``format``: ``csv`` or ``parquet`` (default: from the extension); ``tractor``: whose
@@ -258,9 +259,10 @@ def open_writer(
     units: dict[str, str] | None = None,
     format: str | None = None,
     tractor: int = 0,
+    background: bool = False,
 ) -> RecordingWriter:
     """A :class:`RecordingWriter` for ``path`` (see there)."""
-    return RecordingWriter(path, columns, units, format, tractor)
+    return RecordingWriter(path, columns, units, format, tractor, background)
 
 
 # ------------------------------------------------------------------------- reading
@@ -335,7 +337,8 @@ def _convert_partial(partial: Path, path: Path, schema: Any) -> None:
     import pyarrow.parquet as pq
 
     temporary = path.with_name(path.name + ".tmp")
-    with partial.open("rb") as f, pq.ParquetWriter(temporary, schema) as out:
+    # No dictionary encoding: measured signals rarely repeat, and it costs 5 times the time.
+    with partial.open("rb") as f, pq.ParquetWriter(temporary, schema, use_dictionary=False) as out:
         pending: list[Any] = []
         count = 0
         for batch in pa.ipc.open_stream(f):

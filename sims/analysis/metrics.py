@@ -167,12 +167,29 @@ class RunMeasures:
         self.comfort = comfort.SeatComfort(self.dt) if resolvable else None
         self.first: dict[str, float] = {}
         self.last: dict[str, float] = {}
+        # The columns a run's chunks are cut to: the moments' first, in their order.
+        self._used_names = (*_MOMENT_COLUMNS, "t", "x", "speed")
+        self._used = np.array([self.index[c] for c in self._used_names])
+        self._pending: list[np.ndarray] = []
+        self._pending_rows = 0
+
+    #: Rows gathered from a run's chunks before they are evaluated (fewer, larger numpy calls).
+    BATCH_ROWS = 5000
 
     def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:  # noqa: ARG002
         """A chunk of a run: ``full[n, T, column]`` at full rate (``recorded`` is not used)."""
-        rows = full[:, self.tractor, :]
-        columns = {name: rows[:, k] for name, k in self.index.items()}
-        self._add(columns, rows[:, self.moment_index])
+        self._pending.append(full[:, self.tractor, self._used].copy())
+        self._pending_rows += len(full)
+        if self._pending_rows >= self.BATCH_ROWS:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self._pending:
+            return
+        rows = np.concatenate(self._pending)
+        self._pending, self._pending_rows = [], 0
+        columns = {name: rows[:, k] for k, name in enumerate(self._used_names)}
+        self._add(columns, rows[:, : len(_MOMENT_COLUMNS)])
 
     def add(self, columns: dict[str, np.ndarray]) -> None:
         """The next samples of the tractor's columns (at least those the measures use)."""
@@ -202,11 +219,13 @@ class RunMeasures:
                 self.comfort = None
 
     def _stats(self, whole: bool) -> Moments:
+        self._flush()
         return self.window.merged(self.before) if whole else self.window
 
     @property
     def whole_run(self) -> bool:
         """True where the window holds fewer than two samples: the whole run is evaluated."""
+        self._flush()
         return self.window.n < 2
 
     def ride(self) -> dict[str, float]:
@@ -258,6 +277,7 @@ class RunMeasures:
     def summary(self, sim: Simulation) -> dict[str, Any]:
         """The summary of the run of ``sim``'s tractor (``summary.json`` without the run's
         bookkeeping)."""
+        self._flush()
         i = self.tractor
         static = sim.static_wheel_loads(i)
         seen = bool(self.last)

@@ -8,6 +8,7 @@ degrees on the command line; everything inside is SI. Each run writes ``DIR/time
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -77,13 +78,19 @@ def _speed(value_kmh: float) -> float:
 def write_outputs(
     result: rig.RigResult, out: str | Path, title: str, sweep: bool = False
 ) -> tuple[Path, Path]:
-    """Write ``timeseries.csv`` and ``rig.png`` into ``out`` (created); returns both paths."""
+    """Write ``timeseries.csv`` (the recording writer of :mod:`sims.recording`), a
+    ``summary.json`` that marks it finished, and ``rig.png`` into ``out`` (created); returns
+    the time series' and the plot's paths."""
+    from sims.recording import SUMMARY_NAME, open_writer
     from sims.viz.rig_plot import plot_rig  # matplotlib only when plotting
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "timeseries.csv"
-    result.write_csv(csv_path)
+    with open_writer(csv_path, rig.COLUMNS, rig.UNITS) as writer:
+        writer.write(np.column_stack([result.columns[c] for c in rig.COLUMNS]))
+    summary = {"title": title, "rows": writer.rows, "units": rig.UNITS, "completed": True}
+    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2) + "\n")
     png_path = plot_rig(result, out / "rig.png", title, sweep=sweep)
     return csv_path, png_path
 
