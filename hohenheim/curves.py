@@ -60,6 +60,53 @@ def exponential_inverse(ratio: float, peak: float, shape: float, x_max: float) -
     return exponential_inverse_slope(ratio, peak, shape, x_max)[0]
 
 
+#: Below this ``|ratio|/peak`` the exponential secant's derivative is summed as a series.
+SERIES_BELOW = 0.01
+
+
+@njit(cache=True, inline="always")
+def exponential_inverse_secant(
+    ratio: float, peak: float, shape: float, x_max: float
+) -> tuple[float, float, float, float]:
+    """The exponential inverse ``x(q)`` at ``q = |ratio|``, its slope ``x'(q)`` (as
+    :func:`exponential_inverse_slope`), the secant ``x/q`` and the secant's derivative
+    ``d(x/q)/dq = (x'q - x)/q^2``; at ``q = 0`` their limits ``x'(0)`` and ``x''(0)/2``.
+
+    Unclamped, ``x/q = -log1p(-z)/(z*shape*peak)`` with ``z = q/peak``, and for small ``z`` the
+    derivative is the series ``(1/2 + 2z/3 + 3z^2/4 + ...)/(shape*peak^2)``, free of the
+    cancellation in ``x'q - x``. Clamped, the clamp's slope stands in for ``x'`` as everywhere.
+    """
+    q = abs(ratio)
+    x, slope = exponential_inverse_slope(q, peak, shape, x_max)
+    z = q / peak
+    clamped = z >= 1.0 or x >= x_max
+    if clamped:
+        return x, slope, x / q, (slope * q - x) / (q * q)
+    if z < SERIES_BELOW:
+        secant = 1.0 / (shape * peak) if z == 0.0 else x / q
+        total = 0.0
+        power = 1.0
+        for n in range(2, 11):
+            total += (n - 1.0) / n * power
+            power *= z
+        return x, slope, secant, total / (shape * peak * peak)
+    return x, slope, x / q, (slope * q - x) / (q * q)
+
+
+@njit(cache=True, inline="always")
+def table_inverse_secant(
+    ratio: float, xs: np.ndarray, ratios: np.ndarray, x_max: float
+) -> tuple[float, float, float, float]:
+    """As :func:`exponential_inverse_secant` for a dense table: ``x``, ``x'``, ``x/q`` and
+    ``(x'q - x)/q^2``. On the first segment (a line through the origin) the derivative is 0
+    exactly; at ``q = 0`` the secant is the first segment's slope."""
+    q = abs(ratio)
+    x, slope = table_inverse_slope(q, xs, ratios, x_max)
+    if q == 0.0:
+        return x, slope, slope, 0.0
+    return x, slope, x / q, (slope * q - x) / (q * q)
+
+
 @njit(cache=True, inline="always")
 def _bracket(values: np.ndarray, value: float) -> int:
     """Index ``i`` with ``values[i] <= value < values[i + 1]`` in an increasing array whose

@@ -64,7 +64,18 @@ P_DY = 15  # N s/m
 P_DZ = 16  # N s/m
 P_CURVE_X_TABULATED = 17  # 0 exponential, 1 tabulated
 P_CURVE_Y_TABULATED = 18
-N_PARAMS = 19
+P_COMBINED_SLIP = 19  # a code of COMBINED_SLIP_CODES
+N_PARAMS = 20
+
+#: Codes of the combined-slip forms in the ``P_COMBINED_SLIP`` column (docs/tyre-model.md).
+COMBINED_INDEPENDENT = 0.0  # each inverse curve fed by its own component; box grip bound
+COMBINED_ELLIPSE = 1.0  # friction-ellipse combined slip; elliptic grip bound
+COMBINED_PAPER = 2.0  # eqs. 4-7 as printed, zero forces by their limits; elliptic grip bound
+COMBINED_SLIP_CODES = {
+    "independent": COMBINED_INDEPENDENT,
+    "ellipse": COMBINED_ELLIPSE,
+    "paper": COMBINED_PAPER,
+}
 
 # Curve table rows (tables[wheel, row, point]).
 T_SLIP, T_RATIO_X, T_SLIP_ANGLE, T_RATIO_Y = 0, 1, 2, 3
@@ -174,14 +185,13 @@ def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float
 
 
 @njit(cache=True, inline="always")
-def sliding_velocity_jacobian(
+def _independent_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
-    """Sliding velocity ``v_sl`` (m/s) of the tread for deflections ``f`` (m) at reference speed
-    ``speed`` and its Jacobian ``d v_sl / d f`` (1/s): ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)``.
-
-    ``v_sl`` is parallel to the spring force ``F_s`` with magnitude ``V*S``,
-    ``S = sqrt(s_st^2 + tan(a_st)^2)``; so ``v_sl = V*(S/|F_s|)*F_s``.
+    """The ``independent`` form (the project's first): ``v_sl`` parallel to the spring force
+    ``F_s`` with magnitude ``V*S``, ``S = sqrt(s_st(F_sx)^2 + tan(a_st(F_sy))^2)``; so
+    ``v_sl = V*(S/|F_s|)*F_s``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
+    :func:`sliding_velocity_jacobian`.
     """
     force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
     force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
@@ -217,33 +227,253 @@ def sliding_velocity_jacobian(
 
 
 @njit(cache=True, inline="always")
+def _ellipse_curves(
+    utilisation: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float, float, float]:
+    """``S_x``, ``dS_x/drho``, ``S_y``, ``dS_y/drho`` at utilisation ``rho`` of the friction
+    ellipse: ``S_x = s_st(rho*mu_x*F_z)``, ``S_y = tan(a_st(rho*mu_y*F_z))`` through the
+    inverse curves with their clamps (and their clamp slopes)."""
+    if p[P_CURVE_X_TABULATED] > 0.5:
+        slip, slip_slope = curves.table_inverse_slope(
+            utilisation * p[P_MU_X], table[T_SLIP], table[T_RATIO_X], SLIP_MAX
+        )
+    else:
+        slip, slip_slope = curves.exponential_inverse_slope(
+            utilisation * p[P_MU_X], p[P_MU_X], p[P_K_X], SLIP_MAX
+        )
+    if p[P_CURVE_Y_TABULATED] > 0.5:
+        angle, angle_slope = curves.table_inverse_slope(
+            utilisation * p[P_MU_Y], table[T_SLIP_ANGLE], table[T_RATIO_Y], SLIP_ANGLE_MAX
+        )
+    else:
+        angle, angle_slope = curves.exponential_inverse_slope(
+            utilisation * p[P_MU_Y], p[P_MU_Y], p[P_K_Y], SLIP_ANGLE_MAX
+        )
+    tan_angle = math.tan(angle)
+    return (
+        slip,
+        slip_slope * p[P_MU_X],
+        tan_angle,
+        (1.0 + tan_angle * tan_angle) * angle_slope * p[P_MU_Y],
+    )
+
+
+@njit(cache=True, inline="always")
+def _ellipse_sliding(
+    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """The ``ellipse`` form: ``v_sl = V*S*F_s/|F_s|`` with ``S = c_x^2*S_x(rho) + c_y^2*S_y(rho)``,
+    utilisation ``rho = |(u_x, u_y)|``, ``u = (F_sx/(mu_x F_z), F_sy/(mu_y F_z))``, direction
+    ``c = u/rho``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
+    :func:`sliding_velocity_jacobian`; the derivation is in docs/tyre-model.md.
+
+    ``d v_sl/d F_s = V*(n grad(S)^T + (S/|F_s|)(I - n n^T))``, ``n = F_s/|F_s|``, with
+    ``dS/du_x = 2 c_x c_y^2 D + A c_x``, ``dS/du_y = -2 c_x^2 c_y D + A c_y``,
+    ``D = (S_x - S_y)/rho``, ``A = c_x^2 S_x' + c_y^2 S_y'``; all bounded as ``rho -> 0``.
+    """
+    if speed <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
+    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
+    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
+    force = math.hypot(force_x, force_y)
+    if force <= 1e-9:
+        # F_s -> 0: v_sl -> 0; along either axis the Jacobian tends to the pure-slip slope.
+        slip_slope = steady_slip_slope(force_x, load, p, table)[1]
+        angle_slope = steady_slip_angle_slope(force_y, load, p, table)[1]
+        return 0.0, 0.0, speed * slip_slope * rate_x, 0.0, 0.0, speed * angle_slope * rate_y
+    # Direction in the normalised plane (load-free) and the utilisation rho = reach/load.
+    a_x = force_x / p[P_MU_X]
+    a_y = force_y / p[P_MU_Y]
+    reach = math.hypot(a_x, a_y)
+    c_x = a_x / reach
+    c_y = a_y / reach
+    w_x = c_x * c_x
+    w_y = c_y * c_y
+    if load <= LOAD_EPS:
+        # No grip: both curves sit on their clamps (the grip bound then zeroes the step).
+        magnitude = w_x * SLIP_MAX + w_y * math.tan(SLIP_ANGLE_MAX)
+        ds_x = 0.0
+        ds_y = 0.0
+    else:
+        utilisation = reach / load
+        s_x, ds_x_du, s_y, ds_y_du = _ellipse_curves(utilisation, p, table)
+        magnitude = w_x * s_x + w_y * s_y
+        spread = (s_x - s_y) / utilisation
+        mean_slope = w_x * ds_x_du + w_y * ds_y_du
+        ds_x = (2.0 * c_x * w_y * spread + mean_slope * c_x) / (p[P_MU_X] * load)
+        ds_y = (-2.0 * c_y * w_x * spread + mean_slope * c_y) / (p[P_MU_Y] * load)
+    n_x = force_x / force
+    n_y = force_y / force
+    gain = magnitude / force
+    # d v_sl / d F_s = V*(n grad(S)^T + gain*(I - n n^T)); 1 - n_x^2 = n_y^2.
+    m_xx = n_x * ds_x + gain * n_y * n_y
+    m_xy = n_x * ds_y - gain * n_x * n_y
+    m_yx = n_y * ds_x - gain * n_x * n_y
+    m_yy = n_y * ds_y + gain * n_x * n_x
+    return (
+        speed * gain * force_x,
+        speed * gain * force_y,
+        speed * m_xx * rate_x,
+        speed * m_xy * rate_y,
+        speed * m_yx * rate_x,
+        speed * m_yy * rate_y,
+    )
+
+
+@njit(cache=True, inline="always")
+def _secant_slip(force: float, load: float, p: np.ndarray, table: np.ndarray) -> tuple[float, float]:
+    """``g_x = s_st(|F|)/|F|`` (1/N) and ``dg_x/d|F|`` (1/N^2); at ``F = 0`` their limits."""
+    if load <= LOAD_EPS:
+        return 0.0, 0.0
+    ratio = abs(force) / load
+    if p[P_CURVE_X_TABULATED] > 0.5:
+        _, _, secant, secant_slope = curves.table_inverse_secant(
+            ratio, table[T_SLIP], table[T_RATIO_X], SLIP_MAX
+        )
+    else:
+        _, _, secant, secant_slope = curves.exponential_inverse_secant(
+            ratio, p[P_MU_X], p[P_K_X], SLIP_MAX
+        )
+    return secant / load, secant_slope / (load * load)
+
+
+@njit(cache=True, inline="always")
+def _secant_tan_angle(
+    force: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float]:
+    """``g_y = tan(a_st(|F|))/|F|`` (1/N) and ``dg_y/d|F|`` (1/N^2); at ``F = 0`` their limits.
+
+    With ``T = tan(x)``: ``(T'q - T)/q^2 = (x'q - x)/q^2 + (T^2 x' q - (tan x - x))/q^2``, the
+    last term by its series for small ``x`` (no cancellation anywhere)."""
+    if load <= LOAD_EPS:
+        return 0.0, 0.0
+    q = abs(force) / load
+    if p[P_CURVE_Y_TABULATED] > 0.5:
+        x, slope, secant, secant_slope = curves.table_inverse_secant(
+            q, table[T_SLIP_ANGLE], table[T_RATIO_Y], SLIP_ANGLE_MAX
+        )
+    else:
+        x, slope, secant, secant_slope = curves.exponential_inverse_secant(
+            q, p[P_MU_Y], p[P_K_Y], SLIP_ANGLE_MAX
+        )
+    if q == 0.0:
+        # tan has no curvature at 0: the limits are those of x itself.
+        return secant / load, secant_slope / (load * load)
+    tan_x = math.tan(x)
+    tan_secant = tan_x / q
+    if x < 1e-3:
+        excess = secant * secant * x * (1.0 / 3.0 + 2.0 / 15.0 * x * x)  # (tan x - x)/q^2
+    else:
+        excess = (tan_x - x) / (q * q)
+    tan_secant_slope = secant_slope + tan_x * tan_secant * slope - excess
+    return tan_secant / load, tan_secant_slope / (load * load)
+
+
+@njit(cache=True, inline="always")
+def _sign(value: float) -> float:
+    """-1, 0 or 1."""
+    if value > 0.0:
+        return 1.0
+    if value < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _paper_sliding(
+    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """The ``paper`` form, eqs. 4-7 as printed: ``v_sl_x = V*(s_st + tan(a_st)/tan(delta))``,
+    ``v_sl_y = V*(tan(a_st) + |s_st|*F_y/|F_x|)`` with ``tan(delta) = F_y/F_x`` (signed
+    ``s_st``, ``a_st``). Both are ``v_sl = V*G*F_s``, ``G = g_x(|F_sx|) + g_y(|F_sy|)``,
+    ``g_x = s_st/|F_sx|``, ``g_y = tan(a_st)/|F_sy|``; where a force is 0 its ``g`` is the
+    limit (the inverse curve's slope at 0), so the form is continuous. Returns
+    ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)``: ``d v_sl/d F_s = V*(G I + F_s grad(G)^T)``, the
+    one-sided derivatives of ``|F|`` at ``F = 0`` averaged to 0.
+    """
+    if speed <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
+    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
+    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
+    g_x, dg_x = _secant_slip(force_x, load, p, table)
+    g_y, dg_y = _secant_tan_angle(force_y, load, p, table)
+    gain = g_x + g_y
+    grad_x = dg_x * _sign(force_x)
+    grad_y = dg_y * _sign(force_y)
+    return (
+        speed * gain * force_x,
+        speed * gain * force_y,
+        speed * (gain + force_x * grad_x) * rate_x,
+        speed * force_x * grad_y * rate_y,
+        speed * force_y * grad_x * rate_x,
+        speed * (gain + force_y * grad_y) * rate_y,
+    )
+
+
+@njit(cache=True, inline="always")
+def sliding_velocity_jacobian(
+    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """Sliding velocity ``v_sl`` (m/s) of the tread for deflections ``f`` (m) at reference speed
+    ``speed`` and its Jacobian ``d v_sl / d f`` (1/s): ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)``,
+    in the tyre's combined-slip form (``P_COMBINED_SLIP``). Every form slides parallel to the
+    spring force ``F_s`` and has ``v_sl = 0`` at standstill.
+    """
+    form = p[P_COMBINED_SLIP]
+    if form == COMBINED_ELLIPSE:
+        return _ellipse_sliding(f_x, f_y, speed, load, p, table)
+    if form == COMBINED_PAPER:
+        return _paper_sliding(f_x, f_y, speed, load, p, table)
+    return _independent_sliding(f_x, f_y, speed, load, p, table)
+
+
+@njit(cache=True, inline="always")
 def sliding_velocity(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float]:
     """Sliding velocity (m/s) of the tread for deflections (m) at reference speed ``speed``.
 
-    Parallel to the spring force, magnitude ``V*sqrt(s_st^2 + tan(a_st)^2)``.
+    Parallel to the spring force; its magnitude depends on the combined-slip form.
     """
     result = sliding_velocity_jacobian(f_x, f_y, speed, load, p, table)
     return result[0], result[1]
 
 
 @njit(cache=True, inline="always")
-def grip_scale(force_x: float, force_y: float, limit_x: float, limit_y: float) -> float:
-    """Factor (<= 1) that brings a force (N) into the grip bounds ``|F_x| <= limit_x``,
-    ``|F_y| <= limit_y`` (N) keeping its direction; 0 when there is no grip."""
+def grip_utilisation(
+    force_x: float, force_y: float, limit_x: float, limit_y: float, ellipse: bool
+) -> float:
+    """How far a force (N) reaches towards its grip bound (1 on it): the friction ellipse's
+    ``hypot(F_x/limit_x, F_y/limit_y)``, or for the box the larger of the two ratios.
+    Limits must be positive."""
+    if ellipse:
+        return math.hypot(force_x / limit_x, force_y / limit_y)
+    return max(abs(force_x) / limit_x, abs(force_y) / limit_y)
+
+
+@njit(cache=True, inline="always")
+def grip_scale(
+    force_x: float, force_y: float, limit_x: float, limit_y: float, ellipse: bool
+) -> float:
+    """Factor (<= 1) that brings a force (N) into the grip bound keeping its direction: the
+    friction ellipse ``(F_x/limit_x)^2 + (F_y/limit_y)^2 <= 1`` (``ellipse``) or the box
+    ``|F_x| <= limit_x``, ``|F_y| <= limit_y`` (the ``independent`` form's); 0 without grip."""
     if limit_x <= 0.0 or limit_y <= 0.0:
         return 0.0
-    q = max(abs(force_x) / limit_x, abs(force_y) / limit_y)
+    q = grip_utilisation(force_x, force_y, limit_x, limit_y, ellipse)
     return 1.0 if q <= 1.0 else 1.0 / q
 
 
 @njit(cache=True, inline="always")
 def _on_grip_bound(
-    d_x: float, d_y: float, limit_x: float, limit_y: float, p: np.ndarray
+    d_x: float, d_y: float, limit_x: float, limit_y: float, p: np.ndarray, ellipse: bool
 ) -> tuple[float, float, float, float]:
     """Deflections (m) whose spring forces (N) lie on the grip bound in direction d."""
-    reach = 1.0 / max(abs(d_x) / limit_x, abs(d_y) / limit_y)
+    reach = 1.0 / grip_utilisation(d_x, d_y, limit_x, limit_y, ellipse)
     force_x = d_x * reach
     force_y = d_y * reach
     return (
@@ -265,10 +495,11 @@ def _limited_deflections(
     limit_x: float,
     limit_y: float,
     p: np.ndarray,
+    ellipse: bool,
 ) -> tuple[float, float, float, float]:
-    """The new deflections (m) limited so their spring forces (N) lie within the grip bounds
-    (``|F_x| <= mu_x F_z``, ``|F_y| <= mu_y F_z``: the largest forces the curves give), and
-    those forces.
+    """The new deflections (m) limited so their spring forces (N) lie within the grip bound
+    (the friction ellipse with half-axes ``mu_x F_z``, ``mu_y F_z``, the largest forces the
+    curves give; the box of those for the ``independent`` form), and those forces.
 
     Where the step would leave the bounds, the tread slides and its force, on the bound, points
     along the sliding velocity: along the kinematic drive ``u`` when the demand exceeds the
@@ -277,18 +508,19 @@ def _limited_deflections(
     """
     force_x = spring_force(new_x, p[P_C1X], p[P_C2X])
     force_y = spring_force(new_y, p[P_C1Y], p[P_C2Y])
-    scale = grip_scale(force_x, force_y, limit_x, limit_y)
+    scale = grip_scale(force_x, force_y, limit_x, limit_y, ellipse)
     if scale >= 1.0:
         return new_x, new_y, force_x, force_y
     if scale <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
     old_x = spring_force(f_x, p[P_C1X], p[P_C2X])
     old_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
-    if grip_scale(old_x, old_y, limit_x, limit_y) >= 1.0 and (drive_x != 0.0 or drive_y != 0.0):
-        return _on_grip_bound(drive_x, drive_y, limit_x, limit_y, p)
+    inside = grip_scale(old_x, old_y, limit_x, limit_y, ellipse) >= 1.0
+    if inside and (drive_x != 0.0 or drive_y != 0.0):
+        return _on_grip_bound(drive_x, drive_y, limit_x, limit_y, p, ellipse)
     if old_x != 0.0 or old_y != 0.0:
-        return _on_grip_bound(old_x, old_y, limit_x, limit_y, p)
-    return _on_grip_bound(force_x, force_y, limit_x, limit_y, p)
+        return _on_grip_bound(old_x, old_y, limit_x, limit_y, p, ellipse)
+    return _on_grip_bound(force_x, force_y, limit_x, limit_y, p, ellipse)
 
 
 @njit(cache=True, inline="always")
@@ -328,6 +560,7 @@ def wheel_step(
     grip_load = load * max(friction_scale, 0.0)
     limit_x = p[P_MU_X] * grip_load
     limit_y = p[P_MU_Y] * grip_load
+    ellipse = p[P_COMBINED_SLIP] != COMBINED_INDEPENDENT
 
     f_x = state[S_FX]
     f_y = state[S_FY]
@@ -341,7 +574,7 @@ def wheel_step(
     vsl_x += j_xx * delta_x + j_xy * delta_y
     vsl_y += j_yx * delta_x + j_yy * delta_y
     new_x, new_y, spring_x, spring_y = _limited_deflections(
-        f_x, f_y, f_x + delta_x, f_y + delta_y, drive_x, drive_y, limit_x, limit_y, p
+        f_x, f_y, f_x + delta_x, f_y + delta_y, drive_x, drive_y, limit_x, limit_y, p, ellipse
     )
     rate_x = (new_x - f_x) / dt
     rate_y = (new_y - f_y) / dt
@@ -350,7 +583,7 @@ def wheel_step(
 
     force_x = spring_x + p[P_DX] * rate_x
     force_y = spring_y + p[P_DY] * rate_y
-    scale = grip_scale(force_x, force_y, limit_x, limit_y)
+    scale = grip_scale(force_x, force_y, limit_x, limit_y, ellipse)
     out[OUT_FX] = scale * force_x
     out[OUT_FY] = scale * force_y
     out[OUT_M_ROLL] = (
@@ -431,9 +664,17 @@ _COMPILED = (
     "steady_slip_slope",
     "steady_slip_angle_slope",
     "_spring_rate",
+    "_independent_sliding",
+    "_ellipse_curves",
+    "_ellipse_sliding",
+    "_secant_slip",
+    "_secant_tan_angle",
+    "_sign",
+    "_paper_sliding",
     "sliding_velocity_jacobian",
     "sliding_velocity",
     "_implicit_correction",
+    "grip_utilisation",
     "grip_scale",
     "_on_grip_bound",
     "_limited_deflections",
@@ -456,6 +697,8 @@ def plain_python() -> Iterator[None]:
     curve_names = (
         "exponential_inverse",
         "exponential_inverse_slope",
+        "exponential_inverse_secant",
+        "table_inverse_secant",
         "table_inverse",
         "table_inverse_slope",
         "_bracket",

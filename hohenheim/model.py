@@ -47,6 +47,7 @@ def pack_params(tyres: Sequence[TyreParams]) -> tuple[np.ndarray, np.ndarray]:
         row[k.P_MU_Y], row[k.P_K_Y] = curve_y.peak, tg.lateral_shape
         row[k.P_CURVE_X_TABULATED] = float(tg.longitudinal_curve is not None)
         row[k.P_CURVE_Y_TABULATED] = float(tg.lateral_curve is not None)
+        row[k.P_COMBINED_SLIP] = k.COMBINED_SLIP_CODES[tg.combined_slip]
         tables[i, k.T_SLIP], tables[i, k.T_RATIO_X] = curve_x.dense()
         tables[i, k.T_SLIP_ANGLE], tables[i, k.T_RATIO_Y] = curve_y.dense()
     return params, tables

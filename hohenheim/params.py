@@ -8,6 +8,9 @@ values out of range are :class:`ParameterError` naming the file, the key and the
 Optional measured curves replace the exponential ones: ``[tyre_ground.longitudinal_curve]``
 with ``slip = [...]`` and ``force_ratio = [...]``, ``[tyre_ground.lateral_curve]`` with
 ``slip_angle = [...]`` (rad) and ``force_ratio = [...]``.
+
+One key of ``[tyre_ground]`` is a choice, not a number: ``combined_slip`` selects how the two
+slips couple (:data:`COMBINED_SLIP_FORMS`; optional, default ``"ellipse"``).
 """
 
 from __future__ import annotations
@@ -67,6 +70,15 @@ SCHEMA: dict[str, dict[str, KeySpec]] = {
     },
 }
 
+#: The combined-slip forms a tyre file may select (``[tyre_ground] combined_slip``), and what
+#: each is: docs/tyre-model.md derives them. The first is the default.
+COMBINED_SLIP_FORMS: dict[str, str] = {
+    "ellipse": "friction-ellipse combined slip (default; never leaves the friction ellipse)",
+    "independent": "each inverse curve fed by its own force component (the project's first form)",
+    "paper": "eqs. 4-7 of the paper as printed (does not reduce to eqs. 1 and 3)",
+}
+DEFAULT_COMBINED_SLIP = "ellipse"
+
 #: Optional measured-curve sub-tables of [tyre_ground]: name -> (abscissa key, its range).
 CURVE_TABLES: dict[str, tuple[str, float]] = {
     "longitudinal_curve": ("slip", 1.0),
@@ -87,7 +99,8 @@ class Geometry:
 
 @dataclass(frozen=True)
 class TyreGround:
-    """Tyre-ground characteristics: exponential curve peaks and shapes, rolling resistance."""
+    """Tyre-ground characteristics: exponential curve peaks and shapes, rolling resistance, the
+    optional measured curves and the combined-slip form (a key of :data:`COMBINED_SLIP_FORMS`)."""
 
     longitudinal_peak: float
     longitudinal_shape: float
@@ -96,6 +109,7 @@ class TyreGround:
     rolling_resistance: float
     longitudinal_curve: TabulatedCurve | None = None
     lateral_curve: TabulatedCurve | None = None
+    combined_slip: str = DEFAULT_COMBINED_SLIP
 
 
 @dataclass(frozen=True)
@@ -137,15 +151,20 @@ class TyreParams:
     damping: Damping
     source: str = "<code>"
 
-    def with_values(self, **overrides: float) -> TyreParams:
-        """A copy with ``group__key=value`` (or ``"group.key": value``) overrides, validated."""
+    def with_values(self, **overrides: float | str) -> TyreParams:
+        """A copy with ``group__key=value`` (or ``"group.key": value``) overrides, validated
+        (``tyre_ground.combined_slip`` takes one of :data:`COMBINED_SLIP_FORMS`)."""
         updated: dict[str, dict[str, Any]] = {g: {} for g in SCHEMA}
         for dotted, value in overrides.items():
             group, _, key = dotted.replace("__", ".").partition(".")
+            if (group, key) == ("tyre_ground", "combined_slip"):
+                updated[group][key] = _checked_combined_slip(self.source, value)
+                continue
             if group not in SCHEMA or key not in SCHEMA[group]:
                 raise ParameterError(
                     f"{self.source}: unknown tyre parameter '{dotted}'; allowed: "
                     + ", ".join(f"{g}.{k}" for g in SCHEMA for k in SCHEMA[g])
+                    + ", tyre_ground.combined_slip"
                 )
             updated[group][key] = _checked_number(self.source, group, key, value)
         groups = {
@@ -169,6 +188,15 @@ def _checked_number(source: str, group: str, key: str, value: Any) -> float:
         raise ParameterError(
             f"{source}: [{group}] {key} = {value:g} is out of range; allowed "
             f"{spec.low:g} to {spec.high:g} {spec.unit} ({spec.meaning})"
+        )
+    return value
+
+
+def _checked_combined_slip(source: str, value: Any) -> str:
+    if not isinstance(value, str) or value not in COMBINED_SLIP_FORMS:
+        raise ParameterError(
+            f"{source}: [tyre_ground] combined_slip = {value!r} is not allowed; allowed: "
+            + ", ".join(f'"{form}"' for form in COMBINED_SLIP_FORMS)
         )
     return value
 
@@ -223,10 +251,12 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
         if not isinstance(table, dict):
             raise ParameterError(f"{source}: missing table [{group}] with keys {', '.join(keys)}")
         curves = {n: table[n] for n in CURVE_TABLES if group == "tyre_ground" and n in table}
-        unknown = set(table) - set(keys) - set(curves)
+        choices = ["combined_slip"] if group == "tyre_ground" else []
+        unknown = set(table) - set(keys) - set(curves) - set(choices)
         if unknown:
             raise ParameterError(
-                f"{source}: [{group}] unknown key(s) {sorted(unknown)}; allowed: " + ", ".join(keys)
+                f"{source}: [{group}] unknown key(s) {sorted(unknown)}; allowed: "
+                + ", ".join([*keys, *choices])
             )
         values: dict[str, Any] = {}
         for key in keys:
@@ -239,6 +269,8 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
             values[key] = _checked_number(source, group, key, table[key])
         for name, curve in curves.items():
             values[name] = _parse_curve(source, name, curve)
+        if "combined_slip" in choices and "combined_slip" in table:
+            values["combined_slip"] = _checked_combined_slip(source, table["combined_slip"])
         groups[group] = GROUP_TYPES[group](**values)
     _check_consistency(source, groups["geometry"])
     name = data.get("name", Path(source).stem)
