@@ -89,7 +89,8 @@ def test_reversing_mirrors_the_forces(rear, run_constant, slip, angle_deg):
 
 
 def combined_oracle(slip: float, angle: float, radius: float) -> tuple[float, float]:
-    """Steady state of the combined-slip equations, solved independently of the kernel.
+    """Steady state of the ``independent`` combined-slip equations, solved independently of the
+    kernel.
 
     In steady state the deflection rates vanish, so the sliding velocity equals the kinematic
     drive ``u = (r*omega - v_x, -v_y)``; the force is parallel to it (design brief 3) and
@@ -120,6 +121,9 @@ COMBINED = [(0.1, 4.0), (-0.1, 4.0), (0.3, 8.0), (-0.3, 2.0), (0.05, -6.0), (-0.
 
 @pytest.mark.parametrize(("slip", "angle_deg"), COMBINED)
 def test_combined_steady_state_solves_the_combined_equations(rear, run_constant, slip, angle_deg):
+    """The ``independent`` form (the first default, selected explicitly since the friction
+    ellipse became the default; test_combined_slip checks the ellipse's equations)."""
+    rear = rear.with_values(**{"tyre_ground.combined_slip": "independent"})
     radius = rear.geometry.rolling_radius
     angle = math.radians(angle_deg)
     v_x, v_y = SPEED * math.cos(angle), -SPEED * math.sin(angle)

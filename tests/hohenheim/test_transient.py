@@ -246,7 +246,10 @@ def test_dynamic_sweep_moves_lateral_maximum_to_positive_longitudinal_force(rear
 def test_dynamic_sweep_maximum_moves_towards_positive_force(rear, angle_deg):
     """At every slip angle the dynamic maximum lies at positive slip and at a larger F_x than
     the steady-state maximum. (With the shipped, assumed curves, 8 deg keeps it at about
-    -3 kN: moved from -11.7 kN but not past zero; the first three angles pass zero.)"""
+    -3 kN: moved from -11.7 kN but not past zero; the first three angles pass zero.) This is
+    the ``independent`` form, selected explicitly since the friction ellipse became the
+    default (test_combined_slip has the ellipse's sweeps)."""
+    rear = rear.with_values(**{"tyre_ground.combined_slip": "independent"})
     force_x, force_y, slip = sweep(rear, angle_deg, 5.0)
     peak = int(np.argmax(force_y))
     slips = np.linspace(-0.6, 0.6, 601)
@@ -266,7 +269,7 @@ def test_quasi_static_sweep_has_lateral_maximum_at_non_positive_longitudinal_for
 
 
 def steady_combined(slip, angle, radius=0.8, speed=2.0 * KMH):
-    """Steady state of the combined equations (independent bisection, see test_steady_state)."""
+    """Steady state of the ``independent`` form's equations (bisection, see test_steady_state)."""
     v_x, v_y = speed * math.cos(angle), -speed * math.sin(angle)
     omega = float(rig.spin_rate_for_slip(slip, v_x, radius))
     u = np.array([radius * omega - v_x, -v_y])
@@ -291,6 +294,9 @@ def test_pointwise_steady_states_have_lateral_maximum_at_negative_longitudinal_f
 
 
 def test_quasi_static_sweep_follows_the_pointwise_steady_states(rear):
+    """The ``independent`` form against its steady states (selected explicitly since the
+    friction ellipse became the default)."""
+    rear = rear.with_values(**{"tyre_ground.combined_slip": "independent"})
     force_x, force_y, slip = sweep(rear, 4.0, 500.0, dt=0.01)
     pick = np.linspace(0, len(slip) - 1, 25).astype(int)
     expected = np.array([steady_combined(s, math.radians(4.0)) for s in slip[pick]])
