@@ -323,7 +323,9 @@ def _ellipse_sliding(
 
 
 @njit(cache=True, inline="always")
-def _secant_slip(force: float, load: float, p: np.ndarray, table: np.ndarray) -> tuple[float, float]:
+def _secant_slip(
+    force: float, load: float, p: np.ndarray, table: np.ndarray
+) -> tuple[float, float]:
     """``g_x = s_st(|F|)/|F|`` (1/N) and ``dg_x/d|F|`` (1/N^2); at ``F = 0`` their limits."""
     if load <= LOAD_EPS:
         return 0.0, 0.0
