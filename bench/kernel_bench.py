@@ -1,8 +1,10 @@
-"""Tyre kernel time per step: numba-compiled ``step_wheels`` versus the same equations as
-plain Python (``step_wheels.py_func`` inside :func:`hohenheim.kernel.plain_python`).
+"""Tyre kernel time per step: numba-compiled ``step_wheels`` in the three combined-slip forms
+(the friction ellipse, the default; the first ``independent`` form; the paper's eqs. 4-7),
+and the default form as plain Python (``step_wheels.py_func`` inside
+:func:`hohenheim.kernel.plain_python`).
 
 Inputs are realistic rolling states (10-40 km/h, a few percent slip, small slip angles,
-15-30 kN loads, both shipped tyres), with the deflections settled first. Both variants are
+15-30 kN loads, both shipped tyres), with the deflections settled first. All variants are
 measured side by side: batches interleaved over the repeats, medians reported.
 """
 
@@ -16,17 +18,26 @@ import numpy as np
 
 from hohenheim import kernel, load_tyre, pack_params
 
-TITLE = "tyre kernel: step_wheels per physics step, numba vs plain Python"
+TITLE = "tyre kernel: step_wheels per physics step, combined-slip forms, numba vs plain Python"
 DT = 0.002  # s
 WHEEL_COUNTS = (4, 128)
 REPEATS = 15
 BATCH_SECONDS = 0.02  # target duration of one timed batch
 
 
-def rolling_problem(n: int, seed: int = 0) -> tuple[np.ndarray, ...]:
-    """Packed ``params, tables, inputs, state, out`` for ``n`` wheels rolling on a road."""
+#: The combined-slip forms timed (compiled); the first is the default and is also timed as
+#: plain Python.
+FORMS = ("ellipse", "independent", "paper")
+
+
+def rolling_problem(n: int, seed: int = 0, form: str = "ellipse") -> tuple[np.ndarray, ...]:
+    """Packed ``params, tables, inputs, state, out`` for ``n`` wheels rolling on a road, in
+    combined-slip form ``form`` (the same inputs for every form)."""
     rng = np.random.default_rng(seed)
-    tyres = [load_tyre("520-70R38"), load_tyre("420-70R28")]
+    tyres = [
+        load_tyre(name).with_values(**{"tyre_ground.combined_slip": form})
+        for name in ("520-70R38", "420-70R28")
+    ]
     params, tables = pack_params([tyres[i % 2] for i in range(n)])
     speed = rng.uniform(10.0, 40.0, n) / 3.6  # m/s
     slip = rng.uniform(-0.03, 0.08, n)
@@ -69,34 +80,43 @@ def _python(problem: tuple[np.ndarray, ...], steps: int) -> float:
 
 def run() -> None:
     """Print the table of times (us per step) and ratios."""
-    variants = {"numba": _compiled, "python": _python}
-    problems = {n: rolling_problem(n) for n in WHEEL_COUNTS}
-    # Calibrate batch sizes (also warms up both paths).
-    steps: dict[tuple[str, int], int] = {}
-    for n, problem in problems.items():
-        for name, fn in variants.items():
-            per_step = fn(problem, 3)
-            steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
-    # Each variant gets its own copy of the state, so both see the same settled inputs.
-    own = {
-        (name, n): tuple(a.copy() for a in problems[n]) for name in variants for n in WHEEL_COUNTS
+    variants: dict[str, tuple[Callable[..., float], str]] = {
+        **{form: (_compiled, form) for form in FORMS},
+        "python": (_python, FORMS[0]),
     }
-    samples: dict[tuple[str, int], list[float]] = {key: [] for key in own}
+    problems = {
+        (name, n): rolling_problem(n, form=form)
+        for name, (_, form) in variants.items()
+        for n in WHEEL_COUNTS
+    }
+    # Calibrate batch sizes (also warms up every path).
+    steps: dict[tuple[str, int], int] = {}
+    for (name, n), problem in problems.items():
+        per_step = variants[name][0](tuple(a.copy() for a in problem), 3)
+        steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
+    samples: dict[tuple[str, int], list[float]] = {key: [] for key in problems}
     for _ in range(REPEATS):
         for n in WHEEL_COUNTS:
-            for name, fn in variants.items():
-                samples[(name, n)].append(fn(own[(name, n)], steps[(name, n)]))
+            for name, (fn, _) in variants.items():
+                samples[(name, n)].append(fn(problems[(name, n)], steps[(name, n)]))
     median = {key: statistics.median(v) * 1e6 for key, v in samples.items()}  # us
 
     print(f"dt {DT} s, {REPEATS} interleaved repeats of ~{1e3 * BATCH_SECONDS:.0f} ms batches")
+    print("numba us per wheel and step, by combined-slip form; python: the default form")
+    header = "".join(f"  {form:>11}" for form in FORMS)
     print(
-        f"{'wheels':>6}  {'numba us/step':>13}  {'python us/step':>14}  {'python/numba':>12}  "
-        f"{'numba us/wheel':>14}  {'python us/wheel':>15}"
+        f"{'wheels':>6}{header}  {'ellipse/indep':>13}  {'paper/indep':>11}  "
+        f"{'python':>9}  {'python/numba':>12}"
     )
     for n in WHEEL_COUNTS:
-        c, p = median[("numba", n)], median[("python", n)]
-        print(f"{n:>6}  {c:>13.2f}  {p:>14.1f}  {p / c:>12.0f}  {c / n:>14.3f}  {p / n:>15.2f}")
+        per_wheel = {name: median[(name, n)] / n for name in variants}
+        cells = "".join(f"  {per_wheel[form]:>11.4f}" for form in FORMS)
+        print(
+            f"{n:>6}{cells}  {per_wheel['ellipse'] / per_wheel['independent']:>13.2f}  "
+            f"{per_wheel['paper'] / per_wheel['independent']:>11.2f}  "
+            f"{per_wheel['python']:>9.2f}  {per_wheel['python'] / per_wheel['ellipse']:>12.0f}"
+        )
     lo, hi = WHEEL_COUNTS[0], WHEEL_COUNTS[-1]
-    for name in variants:
+    for name in ("ellipse", "python"):
         ratio = median[(name, hi)] / median[(name, lo)]
         print(f"{name}: {hi}-wheel / {lo}-wheel time = {ratio:.1f} (wheel ratio {hi / lo:.0f})")
