@@ -1,0 +1,1 @@
+"""Figures: renderer, video and plots (matplotlib, Agg)."""
