@@ -10,9 +10,11 @@ Per wheel and step (design brief, section 3; ISO 8855 axes in the ground plane):
 - reference speed ``V = max(|r_dyn*omega|, |v_x|)`` (the agricultural slip definition);
 - kinematic deflection drive ``u = (r_dyn*omega - v_x, -v_y)``;
 - spring forces ``F_s = c1*sgn(f)*|f|^c2`` (eq. 8 without damping);
-- steady-state slip ``s_st(F_sx)`` and slip angle ``a_st(F_sy)`` from the inverse curves;
-- sliding velocity parallel to the spring force with magnitude
-  ``V*sqrt(s_st^2 + tan(a_st)^2)``: it reduces exactly to eqs. 1 and 3 for pure slip;
+- sliding velocity ``v_sl`` parallel to the spring force, its magnitude ``V*S`` from the
+  inverse curves in the tyre's combined-slip form (``P_COMBINED_SLIP``, docs/tyre-model.md):
+  the friction ellipse (default; utilisation ``rho`` of the ellipse, ``S`` the slips the pure
+  curves need at ``rho`` blended by direction), the first ``independent`` form
+  (``S = sqrt(s_st(F_sx)^2 + tan(a_st(F_sy))^2)``) or the paper's eqs. 4-7 as printed;
 - deflection rate ``df/dt = u - v_sl(f)`` (eqs. 1, 3 and the combined form).
 
 Integration is linearly implicit (a Rosenbrock-Euler step): the analytic Jacobian of ``v_sl``
@@ -22,11 +24,12 @@ for the stiff cases (light load, high speed, the infinite slope of ``|f|^c2`` at
 to the friction limit) its slope is taken at the clamp, not as 0: a zero Jacobian there makes
 the step from the limit explicit, and at high slip, slip angle or speed it overshoots the
 narrow band below the peak into a period-2 oscillation of the force. The ground cannot
-transmit more than friction: the spring forces stay within the grip bounds
-``|F_x| <= mu_x*F_z``, ``|F_y| <= mu_y*F_z``. A step that would leave them ends on the bound
+transmit more than friction: the spring forces stay within the friction ellipse with
+half-axes ``mu_x*F_z``, ``mu_y*F_z`` (the ``independent`` form keeps its box
+``|F_x| <= mu_x*F_z``, ``|F_y| <= mu_y*F_z``). A step that would leave it ends on the bound
 with the force along the sliding velocity: along the kinematic drive ``u`` when the demand
 exceeds the grip, along the old force when the grip shrinks under it. The total force (spring
-plus damper) is scaled into the same bounds, so at lift-off (``F_z = 0``) forces vanish and the
+plus damper) is scaled into the same bound, so at lift-off (``F_z = 0``) forces vanish and the
 deflections relax to zero. Nothing divides by ``F_z``.
 """
 
