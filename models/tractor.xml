@@ -187,8 +187,16 @@
     </fixed>
   </tendon>
 
+  <!-- Parking locks: with the parking brake on, each rear wheel's spin angle is held where the
+       brake was applied (the reset angle, 0), so a parked tractor cannot creep as it does on the
+       soft friction-loss constraint alone. The simulation switches them on (eq_active) and
+       releases one when its torque exceeds the parking brake's capacity (the brake slips). -->
   <equality>
     <tendon name="four_wheel_drive" tendon1="driveline" active="false" solref="0.01 1"/>
+    <joint name="parking_lock_rl" joint1="spin_rl" polycoef="0 0 0 0 0" active="false"
+           solref="0.01 1"/>
+    <joint name="parking_lock_rr" joint1="spin_rr" polycoef="0 0 0 0 0" active="false"
+           solref="0.01 1"/>
   </equality>
 
   <actuator>

@@ -29,6 +29,7 @@ from sims.errors import UserError
 from sims.terrain import Terrain, flat
 from sims.vehicle_model import (
     IS_FRONT,
+    PARKING_LOCKS,
     WHEELS,
     TractorIndex,
     build_model,
@@ -220,6 +221,8 @@ class Simulation:
         # Joint order in the tendon: spin_fl, spin_fr, spin_rl, spin_rr.
         m.wrap_prm[adr : adr + num] = (0.5, 0.5, -0.5 * ratio, -0.5 * ratio)
         m.eq_active0[m.equality(f"{prefix}four_wheel_drive").id] = setup.driver.four_wheel_drive
+        for lock in PARKING_LOCKS:
+            m.eq_active0[m.equality(f"{prefix}{lock}").id] = setup.driver.parking_brake
 
     def _tractor_dofs(self, idx: TractorIndex) -> int:
         m = self.model
@@ -261,6 +264,8 @@ class Simulation:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._views()
+        #: What happened during the run that the user should hear of (one line each).
+        self.events: list[str] = []
         for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
             loads = self.static_wheel_loads(i)
             sink = np.array([loads[j] / t.stiffness.vertical for j, t in enumerate(setup.tyres)])
@@ -374,6 +379,7 @@ class Simulation:
                 offset,
                 self.status,
             )
+            self._check_parking_locks()
             return done, int(self.status[3])
         rows = 0
         for k in range(n_steps):
@@ -397,7 +403,32 @@ class Simulation:
             )
             if failed:
                 return k + 1, rows
+        self._check_parking_locks()
         return n_steps, rows
+
+    def _check_parking_locks(self) -> None:
+        """Release a parking lock whose holding torque exceeds the parking brake's capacity
+        (``parking_torque``, N m per rear wheel): from then on the brake slips on its friction
+        loss. Checked after every chunk of steps (``run``: every simulated second)."""
+        m, d = self.model, self.data
+        rows = np.flatnonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        if not len(rows):
+            return
+        for i, setup in enumerate(self.setups):
+            if not setup.driver.parking_brake:
+                continue
+            for lock in PARKING_LOCKS:
+                eq = m.equality(f"{self.indices[i].prefix}{lock}").id
+                if not d.eq_active[eq]:
+                    continue
+                torque = float(np.sum(d.efc_force[rows[d.efc_id[rows] == eq]]))
+                capacity = setup.driver.parking_torque
+                if abs(torque) > capacity:
+                    d.eq_active[eq] = 0
+                    self.events.append(
+                        f"t = {d.time:.2f} s: tractor {i}'s {lock} released: holding needs "
+                        f"{abs(torque):.0f} N m, the parking brake gives {capacity:.0f} N m"
+                    )
 
     def _failure(self) -> str | None:
         tractor, wheel, quantity = (int(v) for v in self.status[:3])

@@ -29,6 +29,7 @@ __all__ = [
     "AxleLoads",
     "TractorIndex",
     "build_model",
+    "PARKING_LOCKS",
     "tractor_prefix",
     "tractor_index",
     "tractor_indices",
@@ -52,6 +53,10 @@ _TYRE_RE = re.compile(r"(^|/)tyre_(fl|fr|rl|rr)$")
 _FLOOR = "floor"
 
 IntArray = npt.NDArray[np.int32]
+
+
+#: Equality constraints holding the rear wheels' spin angles while the parking brake is on.
+PARKING_LOCKS: tuple[str, ...] = ("parking_lock_rl", "parking_lock_rr")
 
 
 def tractor_prefix(i: int, n: int) -> str:

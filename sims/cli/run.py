@@ -92,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
     summary["source"] = scenario.source
     summary["overrides"] = overrides
     summary["completed"] = failure is None
+    summary["events"] = list(sim.events)
     if failure is not None:
         summary["error"] = str(failure)
     (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
@@ -119,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
         f"  wrote {out / 'timeseries.csv'}, {out / 'summary.json'}"
         + "".join(f", {p}" for p in plots)
     )
+    for event in sim.events:
+        print(f"  {event}")
     if failure is not None:
         raise failure
     return 0

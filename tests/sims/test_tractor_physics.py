@@ -205,6 +205,31 @@ def test_parked_slope_holds() -> None:
     assert r["pitch"][-1] == pytest.approx(-math.atan(0.15), abs=0.01)
 
 
+def test_parked_tractor_does_not_creep() -> None:
+    """The parking lock holds the rear wheels' spin angle: after the start-up oscillation has
+    died out (60 s), the chassis stays put to well under 0.1 mm for ten minutes (on friction
+    loss alone it crept at about 0.056 mm/s, 30 mm over the same time)."""
+    scenario = load_scenario("parked-slope", ["duration_s=600"])
+    sim = scenario.build()
+    r = sim.run(scenario.duration, record_every=100).tractor(0)
+    assert r["t"][-1] == pytest.approx(600.0)
+    after = r["t"] >= 60.0
+    position = np.stack([r["x"], r["y"], r["z"]], axis=1)[after]
+    drift = np.linalg.norm(position - position[0], axis=1)
+    assert drift.max() < 1e-4
+    assert sim.events == []  # the brake's capacity suffices: no lock was released
+
+
+def test_too_weak_parking_brake_slips() -> None:
+    """Holding on 15 % needs m g sin(theta) r_dyn / 2 (about 4.4 kN m) per rear wheel: a 2 kN m
+    brake cannot, so its lock is released (said in the run's events) and the tractor rolls."""
+    scenario = load_scenario("parked-slope", ["duration_s=10", "driver.parking_torque_nm=2000"])
+    sim = scenario.build()
+    r = sim.run(scenario.duration, record_every=50).tractor(0)
+    assert r["x"][-1] - r["x"][0] < -1.0  # downhill is -x
+    assert len(sim.events) == 2 and all("released" in e for e in sim.events)
+
+
 # ---------------------------------------------------------------------- reverse
 def test_driving_in_reverse() -> None:
     scenario = load_scenario("runout", ["speed_kmh=-10", "tyres.rear.runout_mm=0"])
