@@ -1,1 +1,1 @@
-"""Figures: renderer, video and plots (matplotlib, Agg)."""
+"""Pictures: the offscreen renderer, the video writer and the plots (run, rig, sweep)."""
