@@ -2,10 +2,28 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Iterable
 from typing import Any
 
 from sims.errors import UserError
+
+#: A scheduler address: ``tcp://HOST:PORT`` (also ``tls://``; ``HOST:PORT`` means tcp).
+_ADDRESS = re.compile(
+    r"^(?:(?P<scheme>tcp|tls)://)?(?P<host>[^/:\s]+|\[[0-9a-fA-F:]+\]):(?P<port>\d+)$"
+)
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address ``tcp://HOST:PORT`` (port 1 to 65535);
+    else a UserError naming the option and the form."""
+    match = _ADDRESS.match(address.strip())
+    if match is None or not 1 <= int(match["port"]) <= 65535:
+        raise UserError(
+            f"--scheduler {address!r}: expected tcp://HOST:PORT (port 1 to 65535), "
+            "e.g. tcp://10.0.0.5:8786"
+        )
+    return address.strip()
 
 
 class LocalExecutor:
@@ -35,6 +53,7 @@ class DaskExecutor:
     """Batches on a Dask distributed cluster at ``scheduler`` (``tcp://HOST:PORT``)."""
 
     def __init__(self, scheduler: str) -> None:
+        scheduler = check_scheduler_address(scheduler)
         try:
             from distributed import Client
         except ImportError:
@@ -43,7 +62,7 @@ class DaskExecutor:
             ) from None
         try:
             self.client = Client(scheduler, timeout="10s")
-        except OSError as err:
+        except (OSError, ValueError, TypeError) as err:
             raise UserError(f"--scheduler {scheduler}: cannot connect ({err})") from None
 
     def map_unordered(self, fn: Callable, tasks: list[tuple]) -> Iterable[Any]:

@@ -32,6 +32,20 @@ class Point:
         """The point's result file name under ``points/``."""
         return hashlib.sha1(self.key.encode()).hexdigest()[:16] + ".json"
 
+    @property
+    def record(self) -> dict[str, Any]:
+        """The point as stored in its result file (JSON-ready)."""
+        return {"speed_kmh": self.speed_kmh, "values": [list(kv) for kv in self.values]}
+
+    @classmethod
+    def from_record(cls, record: Any) -> Point | None:
+        """The point of a stored :attr:`record`; None if the record is not one."""
+        try:
+            values = tuple((str(k), v) for k, v in record["values"])
+            return cls(float(record["speed_kmh"]), values)
+        except (KeyError, TypeError, ValueError):
+            return None
+
 
 def grid(speeds: Sequence[float], varies: Sequence[tuple[str, list[Any]]]) -> list[Point]:
     """All points: the product of the varied values (outer) and the speeds (inner)."""
@@ -40,6 +54,20 @@ def grid(speeds: Sequence[float], varies: Sequence[tuple[str, list[Any]]]) -> li
     return [
         Point(float(v), tuple(zip(keys, combo, strict=True))) for combo in combos for v in speeds
     ]
+
+
+def merge_points(grid_points: Sequence[Point], extra: Sequence[Point]) -> list[Point]:
+    """``grid_points`` joined by the ``extra`` points not among them (finished points of an
+    earlier sweep): the combinations in order of first appearance, each in speed order.
+    Without extra points the grid comes back unchanged (in its own order)."""
+    known = {p.key for p in grid_points}
+    extra = [p for p in extra if p.key not in known]
+    if not extra:
+        return list(grid_points)
+    combos: dict[tuple, list[Point]] = {}
+    for point in [*grid_points, *extra]:
+        combos.setdefault(point.values, []).append(point)
+    return [p for pts in combos.values() for p in sorted(pts, key=lambda p: p.speed_kmh)]
 
 
 @dataclass

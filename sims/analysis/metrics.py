@@ -9,6 +9,7 @@ tractor over the analysis window ``t >= settle``:
 * ``{roll,pitch,yaw}_rate_rms``: r.m.s. of the body rates about their mean (rad/s);
 * ISO 2631-1 (:mod:`sims.analysis.comfort`) of the seat acceleration about its mean:
   ``awx_wd``, ``awy_wd``, ``awz_wk``, ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75);
+* ``path_length_m`` and ``displacement_m`` (:func:`travel`): how far the tractor went;
 * per wheel: dynamic load coefficient ``dlc`` (std of F_z over the static load), minimum and
   maximum load (N), lift-off fraction (share of samples with F_z <= 0).
 """
@@ -50,6 +51,24 @@ MEASURES = (
 )
 #: Measures whose maximum over speed marks a resonance (minimum wheel load is not one).
 PEAK_MEASURES = tuple(m for m in MEASURES if not m.startswith(("fz_min", "lift_off")))
+#: A peak measure whose largest value over a sweep stays below this (in its own unit: m/s^2,
+#: rad/s, m/s^1.75 or, for a dynamic load coefficient, a fraction of the static load) holds
+#: no signal, only rounding noise (a symmetric run's lateral seat acceleration is about 1e-13
+#: m/s^2; the least a seated person feels is about 1e-2 m/s^2).
+NO_SIGNAL = 1e-6
+
+
+def measure_unit(measure: str) -> str:
+    """The unit of a measure of :data:`MEASURES` (plain text)."""
+    if measure.startswith(("dlc_", "lift_off_")):
+        return ""
+    if measure.startswith("fz_min_"):
+        return "N"
+    if measure.endswith("_rate_rms"):
+        return "rad/s"
+    if measure.startswith("vdv_"):
+        return "m/s^1.75"
+    return "m/s^2"
 
 
 def rms_about_mean(values: np.ndarray) -> float:
@@ -123,6 +142,27 @@ def point_metrics(
     return out
 
 
+def travel(columns: dict[str, np.ndarray]) -> dict[str, Any]:
+    """How far the chassis origin went: ``path_length_m`` along its recorded path (m, 3-D, so
+    a slide down a slope counts) and ``displacement_m`` from the first to the last sample (m,
+    world ``x``, ``y``, ``z`` and the ``straight_line`` distance)."""
+    xyz = np.stack([columns[k] for k in ("x", "y", "z")], axis=1)
+    if len(xyz) < 2:
+        return {
+            "path_length_m": 0.0,
+            "displacement_m": {"x": 0.0, "y": 0.0, "z": 0.0, "straight_line": 0.0},
+        }
+    step = np.diff(xyz, axis=0)
+    moved = xyz[-1] - xyz[0]
+    return {
+        "path_length_m": float(np.sum(np.linalg.norm(step, axis=1))),
+        "displacement_m": {
+            **{k: float(v) for k, v in zip("xyz", moved, strict=True)},
+            "straight_line": float(np.linalg.norm(moved)),
+        },
+    }
+
+
 def run_summary(
     sim: Simulation, recording: Recording, settle: float, tractor: int = 0
 ) -> dict[str, Any]:
@@ -137,7 +177,7 @@ def run_summary(
         "duration_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
         "analysis_from_s": float(settle),
         "final_speed_kmh": float(r["speed"][-1] * 3.6) if len(r["t"]) else math.nan,
-        "distance_m": float(r["x"][-1] - r["x"][0]) if len(r["t"]) else 0.0,
+        **travel(r),
     }
     ride = ride_measures(r, window, sample_interval(r["t"], sim.dt))
     iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}

@@ -1,4 +1,6 @@
-"""Resonance peaks of a sweep: the critical speed of every measure with an interior maximum."""
+"""Resonance peaks of a sweep: the critical speed of every measure with an interior maximum,
+and for every other measure the reason it has none (no signal, a maximum at an edge of the
+range, a flat curve)."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sims.analysis.grid import combinations
-from sims.analysis.metrics import PEAK_MEASURES
+from sims.analysis.metrics import NO_SIGNAL, PEAK_MEASURES, measure_unit
 
 if TYPE_CHECKING:
     from sims.analysis.grid import SweepResult
@@ -37,13 +39,44 @@ def refine_peak(speeds: np.ndarray, values: np.ndarray) -> tuple[float, float] |
     return float(vertex), float(a * vertex * vertex + b * vertex + c)
 
 
+#: A curve whose largest value exceeds its smallest by less than this fraction is flat.
+FLAT = 0.01
+
+
+def classify_peak(speeds: np.ndarray, values: np.ndarray, unit: str = "") -> dict[str, float] | str:
+    """``{"critical_speed_kmh", "peak"}`` of an interior maximum (see :func:`refine_peak`), or
+    the reason there is none: no signal (below :data:`~sims.analysis.metrics.NO_SIGNAL`), the
+    largest value at an edge of the range, a flat curve, too few finished points."""
+    finite = np.isfinite(values)
+    speeds, values = speeds[finite], values[finite]
+    if len(values) < 3:
+        return f"{len(values)} finished speed(s): a peak needs 3 or more"
+    order = np.argsort(speeds, kind="stable")
+    speeds, values = speeds[order], values[order]
+    largest = float(np.max(np.abs(values)))
+    if largest < NO_SIGNAL:
+        return f"no signal (largest value {largest:.2g}{' ' + unit if unit else ''})"
+    i = int(np.argmax(values))
+    if i == len(values) - 1:
+        return f"peak at the upper edge ({speeds[i]:g} km/h): extend --speeds-kmh"
+    if i == 0:
+        return f"peak at the lower edge ({speeds[i]:g} km/h): extend --speeds-kmh"
+    if values[i] - values.min() < FLAT * abs(values[i]):
+        return f"flat over the range (varies by less than {FLAT:.0%})"
+    peak = refine_peak(speeds, values)
+    assert peak is not None  # an interior maximum of three or more points
+    return {"critical_speed_kmh": peak[0], "peak": peak[1]}
+
+
 def critical_speeds(result: SweepResult) -> list[dict[str, Any]]:
-    """Per combination: the critical speed (km/h) and peak value of every measure with an
-    interior maximum over speed."""
+    """Per combination: its ``values``, the ``peaks`` (critical speed in km/h and peak value)
+    of every measure with an interior maximum over speed, and ``no_critical_speed``: the
+    reason for each other measure."""
     out = []
     for values, pts in combinations(result):
         speeds = np.array([p.speed_kmh for p in pts])
-        peaks = {}
+        peaks: dict[str, dict[str, float]] = {}
+        reasons: dict[str, str] = {}
         for measure in PEAK_MEASURES:
             series = np.array(
                 [
@@ -53,8 +86,10 @@ def critical_speeds(result: SweepResult) -> list[dict[str, Any]]:
                     for p in pts
                 ]
             )
-            peak = refine_peak(speeds, series)
-            if peak is not None:
-                peaks[measure] = {"critical_speed_kmh": peak[0], "peak": peak[1]}
-        out.append({"values": values, "peaks": peaks})
+            found = classify_peak(speeds, series, measure_unit(measure))
+            if isinstance(found, str):
+                reasons[measure] = found
+            else:
+                peaks[measure] = found
+        out.append({"values": values, "peaks": peaks, "no_critical_speed": reasons})
     return out

@@ -26,9 +26,9 @@ from pathlib import Path
 from typing import Any
 
 from sims.analysis.executors import DaskExecutor, LocalExecutor
-from sims.analysis.grid import Point, SweepResult
+from sims.analysis.grid import Point, SweepResult, merge_points
 from sims.analysis.metrics import point_metrics
-from sims.analysis.sweep_files import write_atomic, write_csv
+from sims.analysis.sweep_files import read_record, write_atomic, write_csv
 from sims.errors import UserError
 
 #: Most tractors in one model.
@@ -107,13 +107,7 @@ def run_points(
             else:  # re-run one by one, so only the failing point carries the error
                 for i in runnable:
                     results[i] = run_points(scenario_ref, base_overrides, [points[i]])[0]
-    return [
-        {"key": p.key, "point": _point_record(p), **r} for p, r in zip(points, results, strict=True)
-    ]
-
-
-def _point_record(point: Point) -> dict[str, Any]:
-    return {"speed_kmh": point.speed_kmh, "values": [list(kv) for kv in point.values]}
+    return [{"key": p.key, "point": p.record, **r} for p, r in zip(points, results, strict=True)]
 
 
 def plan_batches(
@@ -137,6 +131,70 @@ def plan_batches(
     ]
 
 
+def _override_map(overrides: list[str]) -> dict[str, str]:
+    """``["key=value", ...]`` -> ``{key: value}`` (the last one of a key wins)."""
+    out = {}
+    for item in overrides:
+        key, _, value = str(item).partition("=")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _differences(previous: dict[str, Any], config: dict[str, Any]) -> list[str]:
+    """What differs between a stored sweep configuration and this one, named key by key."""
+    diffs = []
+    if previous.get("scenario") != config["scenario"]:
+        diffs.append(f"scenario {previous.get('scenario')!r} before, {config['scenario']!r} now")
+    sources = [("overrides", _override_map)]
+    if "options" in previous:  # older sweeps stored no options
+        sources.append(("options", dict))
+    for field, as_map in sources:
+        before, now = as_map(previous.get(field) or {}), as_map(config[field])
+        for key in [*before, *(k for k in now if k not in before)]:
+            old, new = before.get(key), now.get(key)
+            if old != new:
+                old_text = "unset" if old is None else f"{old}"
+                new_text = "unset" if new is None else f"{new}"
+                sep = " " if field == "options" else "="
+                diffs.append(f"{key}{sep}{old_text} before, {new_text} now")
+    if "varied" in previous and list(previous["varied"]) != config["varied"]:
+        was = ", ".join(previous["varied"]) or "nothing"
+        diffs.append(f"--vary of {was} before, of {', '.join(config['varied']) or 'nothing'} now")
+    return diffs
+
+
+def _finished_points(
+    folder: Path, varied: list[str], grid_files: dict[str, Point]
+) -> tuple[dict[str, dict[str, Any]], list[Point], list[str]]:
+    """The finished points stored in ``folder``: their results by key, the points, and the
+    names of the point files that are corrupt (truncated, not JSON) and belong to the grid."""
+    results: dict[str, dict[str, Any]] = {}
+    points: list[Point] = []
+    corrupt = []
+    for path in sorted(folder.glob("*.json")):
+        stored = read_record(path)
+        point = Point.from_record(stored.get("point")) if stored is not None else None
+        if stored is None or point is None or point.file_name != path.name:
+            if path.name in grid_files or stored is None:
+                corrupt.append(path.name)
+            continue
+        if stored.get("status") != "ok" or stored.get("key") != point.key:
+            continue
+        if [k for k, _ in point.values] != varied:
+            continue
+        results[point.key] = stored
+        points.append(point)
+    return results, points, corrupt
+
+
+def _speeds_text(points: list[Point]) -> str:
+    """``"62, 64, 66 km/h"`` (at most eight speeds named) with the varied values if any."""
+    speeds = sorted({p.speed_kmh for p in points})
+    shown = ", ".join(f"{v:g}" for v in speeds[:8]) + (", ..." if len(speeds) > 8 else "")
+    combos = len({p.values for p in points})
+    return f"{shown} km/h" + (f" in {combos} combination(s)" if points[0].values else "")
+
+
 def run_sweep(
     scenario_ref: str,
     base_overrides: list[str],
@@ -147,36 +205,80 @@ def run_sweep(
     batch: int | None = None,
     resume: bool = False,
     progress: Callable[[float, float], None] | None = None,
+    overwrite: bool = False,
+    options: dict[str, Any] | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> SweepResult:
-    """Run (or resume) a sweep into ``out``; returns all results."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "points").mkdir(exist_ok=True)
-    varied = [k for k, _ in points[0].values] if points else []
-    config = {
-        "scenario": scenario_ref,
-        "overrides": base_overrides,
-        "points": [p.key for p in points],
-    }
+    """Run (or resume) a sweep into ``out``; returns all results.
+
+    ``out`` holding an earlier sweep is refused unless ``resume`` (continue it: every finished
+    point of the same settings is kept, also points outside ``points``, which join the grid)
+    or ``overwrite`` (delete its point files). ``options`` (JSON-ready, e.g. the command line's
+    ``--window-s``) are stored and must match on resume, like ``base_overrides``; ``notify``
+    receives one-line messages (points kept, added, recomputed).
+    """
+    if resume and overwrite:
+        raise UserError("--resume and --overwrite exclude each other: continue or replace")
+    say = notify or (lambda message: None)
+    folder = out / "points"
     config_path = out / "sweep.json"
-    if config_path.exists() and resume:
-        previous = json.loads(config_path.read_text())
-        if previous.get("scenario") != scenario_ref or previous.get("overrides") != base_overrides:
+    varied = [k for k, _ in points[0].values] if points else []
+    config: dict[str, Any] = {
+        "scenario": scenario_ref,
+        "overrides": list(base_overrides),
+        "options": dict(options or {}),
+        "varied": varied,
+    }
+    earlier = sorted(folder.glob("*.json")) if folder.is_dir() else []
+    if not resume and (config_path.exists() or earlier) and not overwrite:
+        raise UserError(
+            f"{out}: holds an earlier sweep ({len(earlier)} point file(s)); add --resume to "
+            "continue it, --overwrite to replace it, or choose another --out"
+        )
+    previous: dict[str, Any] | None = None
+    if resume and config_path.exists():
+        previous = read_record(config_path)
+        if previous is None:
             raise UserError(
-                f"{out}: holds a sweep of {previous.get('scenario')!r} with other overrides; "
-                "use another --out or drop --resume"
+                f"{config_path}: corrupt (not a JSON object; truncated?): cannot check what "
+                "sweep it holds; use --overwrite to start afresh, or another --out"
             )
-    write_atomic(config_path, json.dumps(config, indent=2) + "\n")
+        diffs = _differences(previous, config)
+        if diffs:
+            raise UserError(
+                f"{out}: holds a sweep with other settings ({'; '.join(diffs)}); resume with "
+                "the same settings, use another --out, or --overwrite to replace it"
+            )
+    out.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(exist_ok=True)
     results: dict[str, dict[str, Any]] = {}
     if resume:
-        for point in points:
-            path = out / "points" / point.file_name
-            if path.exists():
-                stored = json.loads(path.read_text())
-                if stored.get("key") == point.key and stored.get("status") == "ok":
-                    results[point.key] = stored
+        grid_files = {p.file_name: p for p in points}
+        results, finished, corrupt = _finished_points(folder, varied, grid_files)
+        for name in corrupt:
+            if name in grid_files:
+                say(
+                    f"{folder / name}: corrupt, so {grid_files[name].key} is not done: "
+                    "recomputing it"
+                )
+            else:
+                say(f"{folder / name}: corrupt and of no point of this grid: ignored")
+        grid_keys = {p.key for p in points}
+        outside = [p for p in finished if p.key not in grid_keys]
+        points = merge_points(points, finished)
+        known = set((previous or {}).get("points") or [])
+        added = [p for p in points if p.key not in known and p.key not in results]
+        text = f"resuming {out}: {len(results)} finished point(s) kept"
+        if outside:
+            text += f" ({len(outside)} outside this grid, kept in it)"
+        if previous is not None and added:
+            text += f"; added {len(added)}: {_speeds_text(added)}"
+        say(text)
     else:
-        for stale in (out / "points").glob("*.json"):
+        for stale in earlier:
             stale.unlink()
+    config["points"] = [p.key for p in points]
+    write_atomic(config_path, json.dumps(config, indent=2) + "\n")
     todo = [p for p in points if p.key not in results]
     batches = plan_batches(scenario_ref, base_overrides, todo, jobs, batch)
     executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(jobs)
@@ -189,7 +291,7 @@ def run_sweep(
         for batch_results in executor.map_unordered(run_points, tasks):
             for result in batch_results:
                 point = by_key[result["key"]]
-                write_atomic(out / "points" / point.file_name, json.dumps(result) + "\n")
+                write_atomic(folder / point.file_name, json.dumps(result) + "\n")
                 results[point.key] = result
             done += len(batch_results)
             write_csv(out / "sweep.csv", points, results, varied)

@@ -1,7 +1,9 @@
-"""The files of a sweep: atomic writes and ``sweep.csv`` (one row per finished point)."""
+"""The files of a sweep: atomic writes, JSON records read with care, ``sweep.csv`` (one row
+per finished point)."""
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -25,6 +27,16 @@ def write_atomic(path: Path, text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def read_record(path: Path) -> dict[str, Any] | None:
+    """The JSON object in ``path``; None if the file is truncated, not UTF-8 or not a JSON
+    object (a file a killed writer or a full disk left behind)."""
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    return record if isinstance(record, dict) else None
 
 
 def csv_columns(varied: Sequence[str]) -> list[str]:

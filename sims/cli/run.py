@@ -97,13 +97,17 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
     plots = []
     if not args.no_plots:
-        from sims.viz.run_plot import plot_run
+        from sims.viz.run_plot import plot_run, run_title
 
-        plots = plot_run(columns, f"{scenario.name}: {scenario['description']}", out)
+        plots = plot_run(columns, run_title(scenario, overrides), out)
     duration, mass = summary["duration_s"], summary["mass_kg"]
     print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
-    speed, distance = summary["final_speed_kmh"], summary["distance_m"]
-    print(f"  final speed {speed:.1f} km/h, distance {distance:.1f} m")
+    speed, moved = summary["final_speed_kmh"], summary["displacement_m"]
+    print(
+        f"  final speed {speed:.1f} km/h, path {summary['path_length_m']:.1f} m, "
+        f"displacement {moved['straight_line']:.1f} m "
+        f"(x {moved['x']:+.1f}, y {moved['y']:+.1f}, z {moved['z']:+.1f} m)"
+    )
     print(
         "  seat acceleration rms x/y/z: "
         + " / ".join(f"{summary[f'seat_{a}_rms']:.3f}" for a in ("ax", "ay", "az"))
