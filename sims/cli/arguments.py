@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from typing import TYPE_CHECKING, Any
 
 from sims.errors import UserError
@@ -72,12 +73,23 @@ def parse_speeds(text: str) -> list[float]:
             count = int(math.floor((stop - start) / step + 1e-9)) + 1
             speeds = [round(start + i * step, 9) for i in range(count)]
         else:
-            speeds = [float(x) for x in text.split(",") if x.strip()]
+            items = [x.strip() for x in text.split(",")]
+            if "" in items:
+                raise UserError(
+                    f"--speeds-kmh {text!r}: item {items.index('') + 1} is empty; "
+                    "expected a comma-separated list of speeds in km/h, e.g. 10,20,35"
+                )
+            speeds = [float(x) for x in items]
     except ValueError:
         raise UserError(
             f"--speeds-kmh {text!r}: expected START:STOP:STEP (STEP > 0, STOP >= START) or a "
             "comma-separated list, in km/h"
         ) from None
+    seen: set[float] = set()
+    for v in speeds:
+        if v in seen:
+            raise UserError(f"--speeds-kmh {text!r}: {v:g} km/h is listed twice")
+        seen.add(v)
     if not speeds or len(speeds) > MAX_SPEEDS:
         raise UserError(f"--speeds-kmh {text!r}: needs 1 to {MAX_SPEEDS} speeds")
     from sims.scenario import SCHEMA
@@ -92,18 +104,49 @@ def parse_speeds(text: str) -> list[float]:
     return speeds
 
 
-def parse_vary(text: str) -> tuple[str, list[Any]]:
-    """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML scalars."""
+def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[Any]]:
+    """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML scalars.
+
+    With ``scenario`` every value is checked against the key's type and range, as ``--set``
+    checks it, so that a bad value stops the sweep before its first point.
+    """
     from sims.scenario import parse_override
 
     if "=" not in text:
         raise UserError(f"--vary {text!r}: expected KEY=V1,V2,...")
-    key, raw = text.split("=", 1)
+    key, raw = (part.strip() for part in text.split("=", 1))
+    items = [item.strip() for item in raw.split(",")]
+    if "" in items:
+        raise UserError(
+            f"--vary {text!r}: value {items.index('') + 1} of {key or 'KEY'} is empty; "
+            "expected KEY=V1,V2,..."
+        )
     values = []
-    for item in raw.split(","):
-        section, name, value = parse_override(f"{key.strip()}={item.strip()}")
+    for item in items:
+        section, name, value = parse_override(f"{key}={item}")
+        if scenario is not None:
+            try:
+                scenario.with_overrides({f"{section}.{name}" if section else name: value})
+            except UserError as err:
+                raise UserError(f"--vary {key}={item}: {err}") from None
         values.append(value)
     dotted = f"{section}.{name}" if section else name
     if dotted == "speed_kmh":
         raise UserError("--vary speed_kmh: use --speeds-kmh for the speed")
+    if len(set(map(repr, values))) != len(values):
+        raise UserError(f"--vary {text!r}: a value is listed twice")
     return dotted, values
+
+
+#: Option values that start with a minus and a digit (``-10,0,10``, ``-10:10:5``).
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,:eE+-]*$")
+
+
+def accept_negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let ``parser`` take ``--speeds-kmh -10,0,10`` (a negative list) without ``=``.
+
+    argparse reads an argument that starts with ``-`` as an option unless it is a plain
+    negative number; this widens its rule to lists and ranges of numbers (the parser has no
+    option that looks like a number, so nothing else changes).
+    """
+    parser._negative_number_matcher = _NEGATIVE_VALUE  # argparse's own hook for this rule

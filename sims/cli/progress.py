@@ -1,4 +1,10 @@
-"""A small progress bar on stderr for long jobs (no dependency; silent for short ones)."""
+"""Progress of long jobs on stderr (no dependency).
+
+On a terminal: a bar redrawn in place, with the time left once there is a rate to estimate it
+from. Elsewhere (a CI log, ``nohup``, a pipe): a plain line now and then, at most one per
+:data:`LOG_INTERVAL_S` of wall time, so logs show that a long job lives while short jobs and
+tests stay quiet.
+"""
 
 from __future__ import annotations
 
@@ -6,36 +12,80 @@ import sys
 import time
 from typing import TextIO
 
+#: Least wall time (s) between two plain progress lines when stderr is not a terminal.
+LOG_INTERVAL_S = 20.0
+
+
+def _duration(seconds: float) -> str:
+    """``"42 s"``, ``"3 min 05 s"``, ``"2 h 07 min"``."""
+    seconds = max(0.0, seconds)
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{int(seconds // 60)} min {int(seconds % 60):02d} s"
+    return f"{int(seconds // 3600)} h {int(seconds % 3600 // 60):02d} min"
+
 
 class Progress:
-    """Call with (done, total); draws a bar once the job has taken ``delay`` seconds of wall
-    time, with the estimated time left. ``close()`` ends the line. Draws only on a terminal
-    (logs and pipes stay clean)."""
+    """Call with (done, total). On a terminal, draws a bar once the job has taken ``delay``
+    seconds of wall time; elsewhere writes a plain line every ``interval`` seconds (none for a
+    job shorter than that). ``note(message)`` prints a message on stdout without breaking the
+    bar; ``close()`` ends the bar's line."""
 
     def __init__(
-        self, label: str, unit: str = "s", delay: float = 1.0, stream: TextIO | None = None
+        self,
+        label: str,
+        unit: str = "s",
+        delay: float = 1.0,
+        stream: TextIO | None = None,
+        interval: float = LOG_INTERVAL_S,
     ):
         self.label = label
         self.unit = unit
         self.delay = delay
+        self.interval = interval
         self.stream = stream or sys.stderr
         self.start = time.perf_counter()
         self.drawn = False
-        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.last_line = self.start  # wall time of the last plain line
+        self.terminal = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def _left(self, elapsed: float, fraction: float) -> str:
+        if fraction <= 0.0 or elapsed <= 0.0:
+            return "estimating time left"
+        return f"{_duration(elapsed * (1.0 - fraction) / fraction)} left"
 
     def __call__(self, done: float, total: float) -> None:
-        elapsed = time.perf_counter() - self.start
-        if not self.enabled or elapsed < self.delay or total <= 0:
+        now = time.perf_counter()
+        elapsed = now - self.start
+        if total <= 0:
             return
         fraction = min(max(done / total, 0.0), 1.0)
-        left = elapsed * (1.0 - fraction) / fraction if fraction > 0 else float("nan")
-        width = 30
-        bar = "#" * int(round(width * fraction)) + "-" * (width - int(round(width * fraction)))
-        self.stream.write(
-            f"\r{self.label} [{bar}] {done:.4g}/{total:.4g} {self.unit}, {left:5.1f} s left"
-        )
+        counts = f"{done:.4g}/{total:.4g} {self.unit}"
+        if self.terminal:
+            if elapsed < self.delay:
+                return
+            width = 30
+            filled = int(round(width * fraction))
+            bar = "#" * filled + "-" * (width - filled)
+            self.stream.write(
+                f"\r{self.label} [{bar}] {counts}, {self._left(elapsed, fraction)}\x1b[K"
+            )
+            self.drawn = True
+        else:
+            if now - self.last_line < self.interval or fraction >= 1.0:
+                return
+            self.last_line = now
+            self.stream.write(
+                f"{self.label}: {counts} ({fraction:.0%}) after {_duration(elapsed)}, "
+                f"{self._left(elapsed, fraction)}\n"
+            )
         self.stream.flush()
-        self.drawn = True
+
+    def note(self, message: str) -> None:
+        """Print ``message`` on stdout (ending the bar's line first)."""
+        self.close()
+        print(message, flush=True)
 
     def close(self) -> None:
         """Finish the bar's line (if one was drawn)."""

@@ -5,8 +5,10 @@ One steady run per speed (settling first, then an analysis window), over the pro
 ``DIR/points/*.json`` (each finished point, atomically), ``DIR/summary.json`` (the critical
 speed and peak of every measure that has one) and ``DIR/resonance.png`` (one curve per
 combination, simulated peaks marked, the speeds predicted by the modal analysis drawn).
-``--resume`` skips finished points. ``--runup`` instead drives one slow run-up through the range
-as a fast first look (``DIR/runup.csv``, ``DIR/runup.png``). Speeds in km/h.
+An ``--out`` that holds a sweep is kept: ``--resume`` continues it (finished points kept, new
+speeds or values computed), ``--overwrite`` replaces it. ``--runup`` instead drives one slow
+run-up through the range as a fast first look (``DIR/runup.csv``, ``DIR/runup.png``). Speeds
+in km/h; a negative list needs no ``=`` (``--speeds-kmh -10,-5,5,10``).
 """
 
 from __future__ import annotations
@@ -14,10 +16,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
-from sims.cli.arguments import add_scenario_arguments
+from sims.cli.arguments import accept_negative_values, add_scenario_arguments
 from sims.errors import UserError
 
 
@@ -30,6 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_scenario_arguments(parser)
+    accept_negative_values(parser)
     parser.add_argument(
         "--speeds-kmh",
         default="10:60:2",
@@ -48,7 +52,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--scheduler", default=None, help="Dask scheduler, tcp://HOST:PORT")
     parser.add_argument("--batch", type=int, default=None, help="tractors per model (at most 32)")
-    parser.add_argument("--resume", action="store_true", help="skip points already finished")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the sweep in --out: keep its finished points, compute the rest (and any "
+        "speeds or values added since)",
+    )
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the sweep already in --out (its point files are deleted)",
+    )
     parser.add_argument("--settle-s", type=float, default=None, help="override settle_s")
     parser.add_argument("--window-s", type=float, default=None, help="analysis window, s")
     parser.add_argument(
@@ -74,7 +88,8 @@ def _base_overrides(args: argparse.Namespace, scenario: Any) -> list[str]:
 
 
 def modal_predictions(scenario: Any, speed: float) -> dict[str, Any] | None:
-    """Critical speeds (km/h) predicted by the modal analysis, or None if it fails."""
+    """Critical speeds (km/h) predicted by the modal analysis linearised at ``speed`` (m/s),
+    or None if it fails."""
     try:
         from sims.analysis.modes import modal_analysis
     except ImportError:
@@ -87,29 +102,73 @@ def modal_predictions(scenario: Any, speed: float) -> dict[str, Any] | None:
     return getattr(modes, "critical_speeds_kmh", None)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the sweep (or the run-up) and write its outputs."""
-    from sims.analysis.grid import grid
-    from sims.analysis.peaks import critical_speeds
-    from sims.analysis.sweep import MAX_BATCH, run_sweep
-    from sims.cli.arguments import parse_speeds, parse_vary
-    from sims.cli.progress import Progress
-    from sims.scenario import load_scenario
+#: Measures the console reports for every combination (the summary has them all).
+CONSOLE_MEASURES = ("seat_az_rms", "dlc_rl", "dlc_fl")
+#: Failed points named on stderr (the rest are counted; all are in summary.json).
+SHOWN_FAILURES = 5
 
-    scenario = load_scenario(args.scenario, args.overrides)
+
+def _check_early(args: argparse.Namespace) -> None:
+    """Options that are wrong whatever the scenario: before anything runs."""
+    from sims.analysis.executors import check_scheduler_address
+    from sims.analysis.sweep import MAX_BATCH
+
     if args.jobs < 1:
         raise UserError(f"--jobs = {args.jobs}: must be >= 1")
     if args.batch is not None and not 1 <= args.batch <= MAX_BATCH:
         raise UserError(f"--batch = {args.batch}: allowed 1 to {MAX_BATCH}")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
+    if args.resume and args.overwrite:
+        raise UserError("--resume and --overwrite exclude each other: continue or replace")
+
+
+def _console_peaks(peaks: list[dict[str, Any]]) -> list[str]:
+    """For every combination, each :data:`CONSOLE_MEASURES`' critical speed or the reason
+    there is none."""
+    lines = []
+    for entry in peaks:
+        label = ", ".join(f"{k}={v}" for k, v in entry["values"].items()) or "all"
+        for measure in CONSOLE_MEASURES:
+            if measure in entry["peaks"]:
+                p = entry["peaks"][measure]
+                lines.append(
+                    f"  [{label}] {measure}: critical speed {p['critical_speed_kmh']:.1f} km/h, "
+                    f"peak {p['peak']:.3g}"
+                )
+            elif measure in entry["no_critical_speed"]:
+                reason = entry["no_critical_speed"][measure]
+                lines.append(f"  [{label}] {measure}: no critical speed, {reason}")
+        others = sorted(set(entry["no_critical_speed"]) - set(CONSOLE_MEASURES))
+        if others:
+            lines.append(
+                f"  [{label}] no critical speed for {len(others)} other measure(s) "
+                "(reasons in summary.json): " + ", ".join(others)
+            )
+    return lines
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep (or the run-up) and write its outputs."""
+    from sims.analysis.grid import grid
+    from sims.analysis.peaks import critical_speeds
+    from sims.analysis.sweep import run_sweep
+    from sims.cli.arguments import parse_speeds, parse_vary
+    from sims.cli.progress import Progress
+    from sims.scenario import load_scenario
+
+    _check_early(args)
+    scenario = load_scenario(args.scenario, args.overrides)
     speeds = parse_speeds(args.speeds_kmh)
-    varies = [parse_vary(v) for v in args.vary]
     overrides = _base_overrides(args, scenario)
     scenario = load_scenario(args.scenario, overrides)
+    varies = [parse_vary(v, scenario) for v in args.vary]
     out = args.out or Path("out") / "sweep" / scenario.name
     if args.runup:
         return _runup(scenario, speeds, args.runup_duration_s, out)
     points = grid(speeds, varies)
     progress = Progress(f"sweep {scenario.name}", unit="points", delay=0.0)
+    options = {"--settle-s": args.settle_s, "--window-s": args.window_s}
     try:
         result = run_sweep(
             args.scenario,
@@ -121,12 +180,17 @@ def run(args: argparse.Namespace) -> int:
             batch=args.batch,
             resume=args.resume,
             progress=progress,
+            overwrite=args.overwrite,
+            options=options,
+            notify=progress.note,
         )
     finally:
         progress.close()
+    points = result.points  # on resume, with the finished points of the earlier grid
+    all_speeds = sorted({p.speed_kmh for p in points})
     peaks = critical_speeds(result)
-    mid_speed = sorted(speeds)[len(speeds) // 2] / 3.6
-    predicted = None if args.no_modes else modal_predictions(scenario, mid_speed)
+    modal_speed_kmh = all_speeds[len(all_speeds) // 2]
+    predicted = None if args.no_modes else modal_predictions(scenario, modal_speed_kmh / 3.6)
     failed = [r for r in result.results.values() if r.get("status") != "ok"]
     summary: dict[str, Any] = {
         "scenario": scenario.name,
@@ -135,33 +199,38 @@ def run(args: argparse.Namespace) -> int:
         "failed_points": [{"key": r["key"], "error": r.get("error", "")} for r in failed],
         "varied": result.varied,
         "predicted_critical_speeds_kmh": predicted,
+        "predicted_at_speed_kmh": modal_speed_kmh if predicted else None,
     }
     if len(peaks) == 1:
         summary["critical_speed_kmh"] = {
             m: p["critical_speed_kmh"] for m, p in peaks[0]["peaks"].items()
         }
         summary["peaks"] = peaks[0]["peaks"]
+        summary["no_critical_speed"] = peaks[0]["no_critical_speed"]
     else:
         summary["combinations"] = peaks
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     from sims.viz.sweep_plot import plot_resonance
 
-    plot = plot_resonance(result, peaks, predicted, out / "resonance.png", scenario.name)
+    title = scenario.name + (f" ({', '.join(args.overrides)})" if args.overrides else "")
+    plot = plot_resonance(result, peaks, predicted, out / "resonance.png", title, modal_speed_kmh)
     print(f"sweep {scenario.name}: {len(points)} points ({len(failed)} failed) -> {out}")
-    for entry in peaks:
-        label = ", ".join(f"{k}={v}" for k, v in entry["values"].items()) or "all"
-        for measure in ("seat_az_rms", "dlc_rl", "dlc_fl"):
-            if measure in entry["peaks"]:
-                p = entry["peaks"][measure]
-                print(
-                    f"  [{label}] {measure}: critical speed {p['critical_speed_kmh']:.1f} km/h, "
-                    f"peak {p['peak']:.3g}"
-                )
+    for line in _console_peaks(peaks):
+        print(line)
     if predicted:
+        print(f"  modal prediction, linearised at {modal_speed_kmh:g} km/h (mid-sweep):")
         for axle, modes in predicted.items():
             text = ", ".join(f"{name} {v:.1f} km/h" for name, v in modes.items())
-            print(f"  modal prediction, runout on the {axle} tyres: {text}")
+            print(f"    runout on the {axle} tyres: {text}")
     print(f"  wrote {out / 'sweep.csv'}, {out / 'summary.json'}, {plot}")
+    for r in failed[:SHOWN_FAILURES]:
+        print(f"tractor-sim: point {r['key']} failed: {r.get('error', '')}", file=sys.stderr)
+    if len(failed) > SHOWN_FAILURES:
+        print(
+            f"tractor-sim: {len(failed) - SHOWN_FAILURES} more point(s) failed "
+            f"(all in {out / 'summary.json'})",
+            file=sys.stderr,
+        )
     return 0 if not failed else 1
 
 

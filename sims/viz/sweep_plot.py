@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
 PANELS = (
     ("seat_az_rms", "seat vertical acceleration rms [m/s²]"),
@@ -20,45 +21,96 @@ PANELS = (
 )
 
 
+#: Colour of each predicted mode; line style of each axle with runout.
+MODE_COLOURS = {"bounce": "#7b3294", "pitch": "#d95f02", "roll": "#1b9e77"}
+AXLE_STYLES = {"front": ":", "rear": "--"}
+
+
 def _label(values: dict[str, Any]) -> str:
     return ", ".join(f"{k.split('.')[-1]}={v}" for k, v in values.items()) or "simulated"
 
 
+def _prediction_handles(
+    axes: Any, predicted: dict, speed_range: tuple[float, float]
+) -> list[Line2D]:
+    """Draw the predicted critical speeds inside the swept range as vertical lines (one colour
+    per mode, one style per axle) and return legend handles for all of them."""
+    low, high = speed_range
+    margin = 0.02 * max(high - low, 1.0)
+    handles = []
+    for axle, modes in predicted.items():
+        for name, v in modes.items():
+            style = {
+                "color": MODE_COLOURS.get(name, "grey"),
+                "ls": AXLE_STYLES.get(axle, "-."),
+                "lw": 1.2,
+            }
+            inside = low - margin <= v <= high + margin
+            if inside:
+                for ax in axes.flat:
+                    ax.axvline(v, **style)
+            text = f"{axle} {name} {v:.1f} km/h" + ("" if inside else " (outside the range)")
+            handles.append(Line2D([], [], label=text, **style, alpha=1.0 if inside else 0.35))
+    return handles
+
+
 def plot_resonance(
-    result: Any, peaks: list[dict[str, Any]], predicted: dict | None, path: Path, title: str
+    result: Any,
+    peaks: list[dict[str, Any]],
+    predicted: dict | None,
+    path: Path,
+    title: str,
+    predicted_at_kmh: float | None = None,
 ) -> Path:
-    """Measures over speed, one curve per combination, peaks marked, modal predictions."""
+    """Measures over speed, one curve per combination, peaks marked (a panel of one curve
+    whose measure has no critical speed says why), and the critical speeds the modal
+    analysis linearised at ``predicted_at_kmh`` predicts, in a legend below the panels."""
     from sims.analysis.grid import combinations
 
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), layout="constrained")
+    speeds_all = [p.speed_kmh for p in result.points]
+    single = len(peaks) == 1
     for (values, points), entry in zip(combinations(result), peaks, strict=True):
         speeds = np.array([p.speed_kmh for p in points])
         for ax, (measure, label) in zip(axes.flat, PANELS, strict=True):
             series = [float(result.results.get(p.key, {}).get(measure, math.nan)) for p in points]
-            (line,) = ax.plot(speeds, series, marker=".", label=_label(values))
+            (line,) = ax.plot(speeds, series, marker=".", label=_label(values), zorder=3)
             if measure in entry["peaks"]:
                 peak = entry["peaks"][measure]
-                ax.plot(peak["critical_speed_kmh"], peak["peak"], "v", color=line.get_color())
+                ax.plot(
+                    peak["critical_speed_kmh"],
+                    peak["peak"],
+                    "v",
+                    color=line.get_color(),
+                    markersize=9,
+                    markeredgecolor="black",
+                    zorder=4,
+                )
+            elif single and measure in entry.get("no_critical_speed", {}):
+                reason = entry["no_critical_speed"][measure].split(":")[0]
+                ax.set_title(f"no critical speed: {reason}", fontsize=9, color="dimgrey")
             ax.set(xlabel="speed [km/h]", ylabel=label)
-    styles = {"front": ":", "rear": "--"}
     for ax in axes.flat:
-        if predicted:
-            for axle, modes in predicted.items():
-                for name, v in modes.items():
-                    ax.axvline(v, ls=styles.get(axle, "-."), color="grey", lw=0.8)
-                    ax.text(
-                        v,
-                        1.0,
-                        f" {axle} {name}",
-                        rotation=90,
-                        va="top",
-                        fontsize=7,
-                        transform=ax.get_xaxis_transform(),
-                        color="grey",
-                    )
         ax.grid(alpha=0.3)
-    axes.flat[0].legend(fontsize=8)
-    fig.suptitle(f"{title}: resonance (▼ simulated peak; grey lines: modal prediction)")
+    handles = [
+        Line2D([], [], ls="", marker="v", color="black", label="simulated peak (critical speed)")
+    ]
+    if predicted and speeds_all:
+        handles += _prediction_handles(axes, predicted, (min(speeds_all), max(speeds_all)))
+    if not single:
+        axes.flat[0].legend(fontsize=8, title="combination")
+    heading = "modal prediction"
+    if predicted_at_kmh is not None:
+        heading += f" (linearised at {predicted_at_kmh:g} km/h)"
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=4,
+        fontsize=8,
+        title=f"▼ simulated peak; lines: {heading}; dotted front, dashed rear runout",
+        title_fontsize=8,
+    )
+    fig.suptitle(f"{title}: resonance")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -67,7 +119,7 @@ def plot_resonance(
 def plot_runup(rows: list[dict[str, float]], peaks: dict, path: Path, title: str) -> Path:
     """Windowed measures over the run-up speed."""
     speeds = [r["speed_kmh"] for r in rows]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), layout="constrained")
     for ax, (measure, label) in zip(axes.flat, PANELS, strict=True):
         ax.plot(speeds, [r[measure] for r in rows])
         if measure in peaks:
