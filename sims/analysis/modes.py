@@ -131,6 +131,7 @@ class Modes:
         """The JSON content of ``modes.json``."""
         return {
             "speed_kmh": self.speed_kmh,
+            "linearised_at_speed_kmh": self.speed_kmh,
             "frequencies_hz": self.frequencies_hz,
             "damped_frequencies_hz": self.damped_hz,
             "damping_ratios": self.damping_ratios,
@@ -143,7 +144,10 @@ class Modes:
 
     def table(self) -> str:
         """A plain-text table of the modes and the critical speeds."""
-        lines = [f"modes at {self.speed_kmh:.1f} km/h", "  f_n [Hz]  zeta     mode  (shape)"]
+        lines = [
+            f"modes linearised at {self.speed_kmh:.1f} km/h",
+            "  f_n [Hz]  zeta     mode  (shape)",
+        ]
         for f, z, n, sh in zip(
             self.frequencies_hz, self.damping_ratios, self.names, self.shapes, strict=True
         ):
@@ -157,7 +161,10 @@ class Modes:
                     f"{o['name']} {1e3 * o['time_constant_s']:.1f} ms" for o in self.overdamped
                 )
             )
-        lines.append("critical speeds for runout, v = 2 pi r_dyn f [km/h]:")
+        lines.append(
+            "critical speeds for runout, v = 2 pi r_dyn f [km/h], of the modes linearised at "
+            f"{self.speed_kmh:.1f} km/h:"
+        )
         for axle, speeds in self.critical_speeds_kmh.items():
             parts = ", ".join(f"{m} {v:.1f}" for m, v in speeds.items())
             lines.append(f"  {axle}: {parts}  (excites most: {self.excited.get(axle, '-')})")

@@ -3,8 +3,9 @@
 One steady run per speed (settling first, then an analysis window), over the product of any
 ``--vary KEY=V1,V2`` dimensions. Writes ``DIR/sweep.csv`` (one row per point, as points finish),
 ``DIR/points/*.json`` (each finished point, atomically), ``DIR/summary.json`` (the critical
-speed and peak of every measure that has one) and ``DIR/resonance.png`` (one curve per
-combination, simulated peaks marked, the speeds predicted by the modal analysis drawn).
+speed and peak of every measure that has one, the reason for every other) and
+``DIR/resonance.png`` (one curve per combination, simulated peaks marked, the speeds predicted
+by the modal analysis drawn).
 An ``--out`` that holds a sweep is kept: ``--resume`` continues it (finished points kept, new
 speeds or values computed), ``--overwrite`` replaces it. ``--runup`` instead drives one slow
 run-up through the range as a fast first look (``DIR/runup.csv``, ``DIR/runup.png``). Speeds
@@ -238,8 +239,8 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> in
     """One slow acceleration through the range; windowed RMS against speed."""
     import numpy as np
 
-    from sims.analysis.metrics import point_metrics
-    from sims.analysis.peaks import refine_peak
+    from sims.analysis.metrics import measure_unit, point_metrics
+    from sims.analysis.peaks import classify_peak
     from sims.analysis.sweep_files import write_atomic
     from sims.cli.progress import Progress
 
@@ -275,16 +276,23 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path) -> in
     text = ",".join(keys) + "\n" + "\n".join(",".join(f"{r[k]:.9g}" for k in keys) for r in rows)
     write_atomic(out / "runup.csv", text + "\n")
     speeds_arr = np.array([r["speed_kmh"] for r in rows])
-    summary = {}
+    summary: dict[str, dict[str, float]] = {}
+    reasons: dict[str, str] = {}
     for measure in ("seat_az_rms", "dlc_rl", "dlc_fl", "pitch_rate_rms"):
-        peak = refine_peak(speeds_arr, np.array([r[measure] for r in rows]))
-        if peak:
-            summary[measure] = {"critical_speed_kmh": peak[0], "peak": peak[1]}
-    (out / "runup.json").write_text(json.dumps({"peaks": summary}, indent=2) + "\n")
+        values = np.array([r[measure] for r in rows])
+        found = classify_peak(speeds_arr, values, measure_unit(measure))
+        if isinstance(found, str):
+            reasons[measure] = found
+        else:
+            summary[measure] = found
+    content = {"peaks": summary, "no_critical_speed": reasons}
+    (out / "runup.json").write_text(json.dumps(content, indent=2) + "\n")
     from sims.viz.sweep_plot import plot_runup
 
     plot = plot_runup(rows, summary, out / "runup.png", scenario.name)
     for measure, p in summary.items():
         print(f"  run-up {measure}: peak {p['peak']:.3g} at {p['critical_speed_kmh']:.1f} km/h")
+    for measure, reason in reasons.items():
+        print(f"  run-up {measure}: no critical speed, {reason}")
     print(f"  wrote {out / 'runup.csv'}, {out / 'runup.json'}, {plot}")
     return 0

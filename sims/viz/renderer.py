@@ -209,6 +209,13 @@ def frame_count(duration: float, options: RenderOptions) -> int:
     return max(1, int(round(duration * options.fps * options.slow_motion)))
 
 
+def first_step(steps: int) -> int:
+    """Physics steps before a frame: at least one. The initial state has no tyre forces yet
+    (no arrows) and its seat accelerometer reads gravity alone (``a_z = -9.81 m/s^2``); after
+    one step (2 ms) both are those of the tractor rolling on its tyres."""
+    return max(1, steps)
+
+
 def frames(
     renderer: TractorRenderer,
     duration: float,
@@ -216,14 +223,15 @@ def frames(
 ) -> Iterator[np.ndarray]:
     """Step the simulation and yield a frame every ``1 / (fps * slow_motion)`` s simulated.
 
-    Frame ``k`` shows ``t = k / (fps * slow_motion)`` after the start, ``k = 0 .. n - 1``.
+    Frame ``k`` shows ``t = k / (fps * slow_motion)`` after the start, ``k = 0 .. n - 1``;
+    frame 0 the state after the first physics step (:func:`first_step`).
     """
     sim, options = renderer.sim, renderer.options
     n = frame_count(duration, options)
     t0 = sim.time
     steps_done = 0
     for k in range(n):
-        target = int(round(k / (options.fps * options.slow_motion) / sim.dt))
+        target = first_step(int(round(k / (options.fps * options.slow_motion) / sim.dt)))
         if target > steps_done:
             start = time.perf_counter()
             sim.step(target - steps_done)

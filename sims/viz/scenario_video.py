@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sims.errors import UserError
-from sims.viz.renderer import FrameTimes, RenderOptions, TractorRenderer, frames
+from sims.viz.renderer import FrameTimes, RenderOptions, TractorRenderer, first_step, frames
 from sims.viz.scene import drive_region
 from sims.viz.video import VideoWriter, save_png
 
@@ -74,7 +74,7 @@ def render_scenario(
         still_frame = int(round(still_at / frame_dt))
     with TractorRenderer(sim, *region, options) as renderer:
         if path is None:  # the still alone: no frames in between
-            sim.step(int(round(still_frame * frame_dt / sim.dt)))
+            sim.step(first_step(int(round(still_frame * frame_dt / sim.dt))))
             save_png(renderer.render(), still)
             return renderer.times
         Path(path).parent.mkdir(parents=True, exist_ok=True)
