@@ -58,9 +58,9 @@ def classify_peak(speeds: np.ndarray, values: np.ndarray, unit: str = "") -> dic
         return f"no signal (largest value {largest:.2g}{' ' + unit if unit else ''})"
     i = int(np.argmax(values))
     if i == len(values) - 1:
-        return f"peak at the upper edge ({speeds[i]:g} km/h): extend --speeds-kmh"
+        return f"peak at the upper edge ({round(speeds[i], 2):g} km/h): extend --speeds-kmh"
     if i == 0:
-        return f"peak at the lower edge ({speeds[i]:g} km/h): extend --speeds-kmh"
+        return f"peak at the lower edge ({round(speeds[i], 2):g} km/h): extend --speeds-kmh"
     if values[i] - values.min() < FLAT * abs(values[i]):
         return f"flat over the range (varies by less than {FLAT:.0%})"
     peak = refine_peak(speeds, values)

@@ -155,8 +155,7 @@ def _differences(previous: dict[str, Any], config: dict[str, Any]) -> list[str]:
             if old != new:
                 old_text = "unset" if old is None else f"{old}"
                 new_text = "unset" if new is None else f"{new}"
-                sep = " " if field == "options" else "="
-                diffs.append(f"{key}{sep}{old_text} before, {new_text} now")
+                diffs.append(f"{key}: {old_text} before, {new_text} now")
     if "varied" in previous and list(previous["varied"]) != config["varied"]:
         was = ", ".join(previous["varied"]) or "nothing"
         diffs.append(f"--vary of {was} before, of {', '.join(config['varied']) or 'nothing'} now")

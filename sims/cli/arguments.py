@@ -74,17 +74,18 @@ def parse_speeds(text: str) -> list[float]:
             speeds = [round(start + i * step, 9) for i in range(count)]
         else:
             items = [x.strip() for x in text.split(",")]
-            if "" in items:
-                raise UserError(
-                    f"--speeds-kmh {text!r}: item {items.index('') + 1} is empty; "
-                    "expected a comma-separated list of speeds in km/h, e.g. 10,20,35"
-                )
-            speeds = [float(x) for x in items]
+            speeds = [float(x) if x else math.nan for x in items]
     except ValueError:
         raise UserError(
             f"--speeds-kmh {text!r}: expected START:STOP:STEP (STEP > 0, STOP >= START) or a "
             "comma-separated list, in km/h"
         ) from None
+    if any(math.isnan(v) for v in speeds):
+        empty = next(i for i, v in enumerate(speeds) if math.isnan(v)) + 1
+        raise UserError(
+            f"--speeds-kmh {text!r}: item {empty} is empty; expected a comma-separated list "
+            "of speeds in km/h, e.g. 10,20,35"
+        )
     seen: set[float] = set()
     for v in speeds:
         if v in seen:
@@ -127,8 +128,9 @@ def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[A
         if scenario is not None:
             try:
                 scenario.with_overrides({f"{section}.{name}" if section else name: value})
-            except UserError as err:
-                raise UserError(f"--vary {key}={item}: {err}") from None
+            except UserError as err:  # the message without the scenario file's name
+                reason = str(err).removeprefix(f"{scenario.source} (override): ")
+                raise UserError(f"--vary {reason}") from None
         values.append(value)
     dotted = f"{section}.{name}" if section else name
     if dotted == "speed_kmh":
