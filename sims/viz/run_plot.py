@@ -67,10 +67,10 @@ def _legend_outside(ax: plt.Axes) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=9)
 
 
-def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[Path]:
-    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); returns paths."""
+def run_figure(columns: dict[str, np.ndarray], title: str) -> plt.Figure:
+    """Speed, path, seat acceleration and body rates over time (a new figure)."""
     t = columns["t"]
-    fig, ax = plt.subplots(2, 2, figsize=(13, 7), constrained_layout=True)
+    fig, ax = plt.subplots(2, 2, figsize=(13, 7), layout="constrained")
     ax[0, 0].plot(t, columns["speed"] * 3.6)
     ax[0, 0].set(xlabel="t [s]", ylabel="speed [km/h]", title="Speed")
     floor_span(ax[0, 0], [columns["speed"] * 3.6], LEAST_SPAN["km/h"])
@@ -90,11 +90,13 @@ def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[
     floor_span(ax[1, 1], [np.degrees(columns[n]) for n in rates], LEAST_SPAN["deg/s"])
     _legend_outside(ax[1, 1])
     fig.suptitle(title)
-    run_png = out_dir / "run.png"
-    fig.savefig(run_png, dpi=110)
-    plt.close(fig)
+    return fig
 
-    fig, ax = plt.subplots(3, 1, figsize=(12, 9), sharex=True, constrained_layout=True)
+
+def tyre_figure(columns: dict[str, np.ndarray], title: str) -> plt.Figure:
+    """Wheel loads, longitudinal and lateral tyre forces of the four wheels (a new figure)."""
+    t = columns["t"]
+    fig, ax = plt.subplots(3, 1, figsize=(12, 9), sharex=True, layout="constrained")
     panels = (
         ("Fz", "F_z [kN]", "Wheel loads"),
         ("Fx", "F_x [kN]", "Longitudinal tyre forces"),
@@ -110,7 +112,15 @@ def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[
     handles, labels = ax[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", title="wheel")
     fig.suptitle(title)
-    tyres_png = out_dir / "tyres.png"
-    fig.savefig(tyres_png, dpi=110)
-    plt.close(fig)
-    return [run_png, tyres_png]
+    return fig
+
+
+def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[Path]:
+    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); returns paths."""
+    paths = []
+    for figure, name in ((run_figure, "run.png"), (tyre_figure, "tyres.png")):
+        fig = figure(columns, title)
+        fig.savefig(out_dir / name, dpi=110)
+        plt.close(fig)
+        paths.append(out_dir / name)
+    return paths

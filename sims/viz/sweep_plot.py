@@ -62,6 +62,20 @@ def plot_resonance(
     title: str,
     predicted_at_kmh: float | None = None,
 ) -> Path:
+    """Write :func:`resonance_figure` to ``path``; returns it."""
+    fig = resonance_figure(result, peaks, predicted, title, predicted_at_kmh)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def resonance_figure(
+    result: Any,
+    peaks: list[dict[str, Any]],
+    predicted: dict | None,
+    title: str,
+    predicted_at_kmh: float | None = None,
+) -> plt.Figure:
     """Measures over speed, one curve per combination, peaks marked (a panel of one curve
     whose measure has no critical speed says why), and the critical speeds the modal
     analysis linearised at ``predicted_at_kmh`` predicts, in a legend below the panels."""
@@ -111,9 +125,7 @@ def plot_resonance(
         title_fontsize=8,
     )
     fig.suptitle(f"{title}: resonance")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def plot_runup(rows: list[dict[str, float]], peaks: dict, path: Path, title: str) -> Path:

@@ -212,3 +212,28 @@ def test_view_runs_on_a_virtual_display(tmp_path: Path) -> None:
         )
         assert result.returncode == 0, result.stderr[-2000:]
         assert "Traceback" not in result.stderr
+
+
+def test_the_first_frame_shows_the_tyre_forces_and_the_seat_without_gravity() -> None:
+    """Frame 0 is the state after the first physics step: the tractor starts in static
+    equilibrium on its tyres, so the seat's acceleration (gravity removed) is far below g and
+    every wheel carries load (its F_z arrow is drawn). Before the step, the accelerometer read
+    gravity alone (a_z = -9.81 m/s^2) and no tyre force existed yet."""
+    import mujoco
+
+    from sims.viz.renderer import RenderOptions, TractorRenderer, frames
+    from sims.viz.scenario_video import drive_extent
+    from sims.viz.scene import drive_region
+
+    scenario = _scenario()
+    opts = RenderOptions(width=W, height=H, fps=FPS)
+    region = drive_region(drive_extent(scenario, scenario.duration))
+    with TractorRenderer(scenario.build(), *region, opts) as renderer:
+        next(frames(renderer, scenario.duration))
+        sim = renderer.sim
+        assert 0.0 < sim.time <= 2 * sim.dt
+        assert abs(sim.seat_acceleration[2]) < 0.1 * sim.gravity
+        assert all(sim.wheel(w).force[2] > 1e3 for w in ("fl", "fr", "rl", "rr"))
+        scene = renderer.scene
+        arrows = sum(scene.geoms[i].type == mujoco.mjtGeom.mjGEOM_ARROW for i in range(scene.ngeom))
+        assert arrows >= 4
