@@ -174,7 +174,8 @@ def tractor_runout(out_root: Path) -> None:
 
 def runout_sweep(out_root: Path) -> None:
     """The ``runout`` sweep 10..60 km/h: simulated critical speed beside the modal one."""
-    _cli(["sweep", "runout", "--speeds-kmh", "10:60:2", "--out", str(out_root / "sweep")])
+    out = str(out_root / "sweep")  # each demo replaces the last one's sweep
+    _cli(["sweep", "runout", "--speeds-kmh", "10:60:2", "--out", out, "--overwrite"])
 
 
 def demo_video(out_root: Path) -> None:
