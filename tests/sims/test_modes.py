@@ -158,6 +158,9 @@ def test_cli_writes_modes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert set(data["critical_speeds_kmh"]["rear"]) == {"bounce", "pitch", "roll"}
     printed = capsys.readouterr().out
     assert "bounce" in printed and "critical speeds" in printed
+    # The speed it linearised at, where a sweep's prediction (at mid-sweep) may differ.
+    assert data["linearised_at_speed_kmh"] == pytest.approx(30.0)
+    assert "linearised at 30.0 km/h" in printed
 
 
 def test_cli_bad_speed_is_an_error_without_traceback(capsys: pytest.CaptureFixture[str]) -> None:

@@ -30,6 +30,7 @@ def test_sweep_writes_csv_summary_and_plot(tmp_path: Path) -> None:
     assert summary["peaks"]["dlc_rl"]["peak"] >= max(float(r["dlc_rl"]) for r in rows) - 1e-9
     rear = summary["predicted_critical_speeds_kmh"]["rear"]
     assert critical == pytest.approx(rear["bounce"], rel=0.05)
+    assert summary["predicted_at_speed_kmh"] == 42.0  # the middle of the six speeds
     assert (out / "resonance.png").stat().st_size > 10_000
     assert len(list((out / "points").glob("*.json"))) == 6
 
