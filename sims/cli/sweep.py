@@ -124,6 +124,18 @@ def _check_early(args: argparse.Namespace) -> None:
         raise UserError("--resume and --overwrite exclude each other: continue or replace")
 
 
+def _check_combinations(scenario: Any, varies: list[tuple[str, list[Any]]]) -> None:
+    """Every combination of the ``--vary`` values builds its tyres and driver (tyre files
+    found, their values in range) before the first point runs."""
+    import itertools
+
+    keys = [k for k, _ in varies]
+    for combo in itertools.product(*(values for _, values in varies)):
+        combination = scenario.with_overrides(dict(zip(keys, combo, strict=True)))
+        combination.tyres()
+        combination.driver()
+
+
 def _console_peaks(peaks: list[dict[str, Any]]) -> list[str]:
     """For every combination, each :data:`CONSOLE_MEASURES`' critical speed or the reason
     there is none."""
@@ -164,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
     overrides = _base_overrides(args, scenario)
     scenario = load_scenario(args.scenario, overrides)
     varies = [parse_vary(v, scenario) for v in args.vary]
+    _check_combinations(scenario, varies)
     out = args.out or Path("out") / "sweep" / scenario.name
     if args.runup:
         return _runup(scenario, speeds, args.runup_duration_s, out)

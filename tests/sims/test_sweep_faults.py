@@ -41,6 +41,7 @@ def _error(capsys: pytest.CaptureFixture[str]) -> str:
         (["--vary", "tyres.rear.runout_mm=2,abc"], ["runout_mm", "abc", "must be a number"]),
         (["--vary", "tyres.rear.runout_mm="], ["runout_mm", "empty"]),
         (["--vary", "tyres.rear.runout_mm=1,,2"], ["runout_mm", "value 2", "empty"]),
+        (["--vary", "tyres.rear.file=520-70R38,nope"], ["tyres.rear.file", "nope"]),
         (["--resume", "--overwrite"], ["--resume", "--overwrite"]),
     ],
 )
@@ -74,6 +75,25 @@ def test_negative_speed_lists_need_no_equals_sign(text: str) -> None:
     args = build_parser().parse_args(["sweep", "runout", "--speeds-kmh", text, "--no-modes"])
     assert isinstance(args, argparse.Namespace) and args.speeds_kmh == text
     assert min(parse_speeds(args.speeds_kmh)) < 0
+
+
+def test_failed_points_are_named_on_stderr(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A sweep whose points fail exits 1 and says which and why (not a silent exit 1)."""
+    from sims.analysis import sweep
+
+    def failing(scenario_ref, overrides, points):
+        return [
+            {"key": p.key, "point": p.record, "status": "failed", "error": "became non-finite"}
+            for p in points
+        ]
+
+    monkeypatch.setattr(sweep, "run_points", failing)
+    assert _sweep(tmp_path / "sweep", "30,40") == 1
+    err = capsys.readouterr().err
+    assert "point speed_kmh=30 failed: became non-finite" in err
+    assert "point speed_kmh=40 failed" in err
 
 
 # ------------------------------------------------------------------- nothing lost, resumed
