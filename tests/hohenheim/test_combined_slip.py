@@ -303,6 +303,8 @@ def test_no_step_leaves_the_friction_ellipse(steps, first, dt, f_x, f_y, which, 
             continue
         half_x, half_y = row[kernel.P_MU_X] * grip, row[kernel.P_MU_Y] * grip
         assert math.hypot(result.force_x[0] / half_x, result.force_y[0] / half_y) <= 1 + 1e-12
+        if grip < 1e-250:  # the deflections are subnormal: the spring law loses its digits
+            continue
         spring_x = kernel.spring_force(model.state[0, 0], row[kernel.P_C1X], row[kernel.P_C2X])
         spring_y = kernel.spring_force(model.state[0, 1], row[kernel.P_C1Y], row[kernel.P_C2Y])
         assert math.hypot(spring_x / half_x, spring_y / half_y) <= 1 + 1e-9
