@@ -15,13 +15,20 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
-from hohenheim.model import TyreModel
+from hohenheim import curves
+from hohenheim import kernel as k
+from hohenheim.cache import drop_stale_cache
+from hohenheim.model import TyreModel, pack_params
 from hohenheim.params import ParameterError, TyreParams
+
+drop_stale_cache(__file__, [k.__file__, curves.__file__])
 
 #: Columns of ``timeseries.csv`` (SI units: s, m/s, rad/s, N, m; the slip angle in degrees).
 COLUMNS = (
@@ -200,3 +207,104 @@ def run(tyre: TyreParams, inputs: RigInputs) -> RigResult:
     out["v_x"][:], out["v_y"][:] = inputs.v_x, inputs.v_y
     out["omega"][:], out["F_z"][:] = inputs.omega, inputs.wheel_load
     return RigResult(out)
+
+
+def step_sizes(t: np.ndarray) -> np.ndarray:
+    """The time step (s) of each sample as :func:`run` takes it: the step to the previous
+    sample, the first sample taking the second's."""
+    dt = np.empty(len(t))
+    dt[1:] = np.diff(t)
+    dt[0] = t[1] - t[0]
+    return dt
+
+
+@njit(cache=True)
+def _replay_loop(
+    params: np.ndarray, tables: np.ndarray, drive: np.ndarray, dt: np.ndarray, forces: np.ndarray
+) -> None:
+    """Step ``params.shape[0]`` wheels through the inputs ``drive[T, N_INPUTS]`` (the same for
+    every wheel) with steps ``dt[T]`` (s), from relaxed deflections; ``forces[N, T, 2]`` gets
+    F_x, F_y (N) after each step."""
+    n = params.shape[0]
+    inputs = np.zeros((n, k.N_INPUTS))
+    state = np.zeros((n, k.N_STATES))
+    out = np.zeros((n, k.N_OUTPUTS))
+    for i in range(drive.shape[0]):
+        for w in range(n):
+            for c in range(k.N_INPUTS):
+                inputs[w, c] = drive[i, c]
+        k.step_wheels(params, tables, inputs, state, dt[i], out)
+        for w in range(n):
+            forces[w, i, 0] = out[w, k.OUT_FX]
+            forces[w, i, 1] = out[w, k.OUT_FY]
+
+
+def replay_forces(tyres: Sequence[TyreParams], inputs: RigInputs) -> np.ndarray:
+    """Horizontal forces (N) of several tyres fed the same inputs, all in one compiled pass.
+
+    Returns ``forces[len(tyres), T, 2]`` (F_x, F_y), equal sample by sample to :func:`run`
+    for each tyre (the same kernel, steps and order of operations); used where many parameter
+    sets run on one measurement (the parameter fit and its Jacobian).
+    """
+    params, tables = pack_params(tyres)
+    n = len(inputs.t)
+    if n < 2:
+        raise ParameterError("rig replay: needs at least 2 samples")
+    drive = np.zeros((n, k.N_INPUTS))
+    drive[:, k.IN_VX] = inputs.v_x
+    drive[:, k.IN_VY] = inputs.v_y
+    drive[:, k.IN_OMEGA] = inputs.omega
+    drive[:, k.IN_FZ] = inputs.wheel_load
+    drive[:, k.IN_FRICTION] = 1.0
+    forces = np.zeros((len(tyres), n, 2))
+    _replay_loop(params, tables, drive, step_sizes(np.asarray(inputs.t, float)), forces)
+    return forces
+
+
+@njit(cache=True)
+def _vertical_loop(
+    params: np.ndarray,
+    hub_height: np.ndarray,
+    hub_height_rate: np.ndarray,
+    rotation_angle: np.ndarray,
+    rotation_rate: np.ndarray,
+    loads: np.ndarray,
+) -> None:
+    """Wheel loads ``loads[N, T]`` (N) of N tyres; ``hub_height[N, T]`` (m) and its rate (m/s)
+    per tyre, the rotation angle (rad) and rate (rad/s) shared."""
+    for w in range(params.shape[0]):
+        for i in range(rotation_angle.shape[0]):
+            loads[w, i] = k.vertical_force(
+                params[w], hub_height[w, i], hub_height_rate[i], rotation_angle[i], rotation_rate[i]
+            )[0]
+
+
+def vertical_loads(
+    tyres: Sequence[TyreParams],
+    t: np.ndarray,
+    rotation_angle: np.ndarray,
+    hub_height: np.ndarray | None = None,
+    deflection: np.ndarray | None = None,
+) -> np.ndarray:
+    """Wheel loads ``[len(tyres), T]`` (N) of a vertical test, from the kernel's vertical law.
+
+    Give the hub height above the ground (m) or the deflection ``r0 - hub height`` (m, the hub
+    displacement from first contact of the unloaded radius); ``rotation_angle`` (rad) turns the
+    runout with the wheel. Rates are central differences over ``t`` (s).
+    """
+    if (hub_height is None) == (deflection is None):
+        raise ParameterError("vertical replay: give exactly one of hub_height and deflection")
+    params, _ = pack_params(tyres)
+    t = np.asarray(t, float)
+    radius = params[:, k.P_UNLOADED_RADIUS][:, None]
+    height = (
+        np.broadcast_to(np.asarray(hub_height, float), (len(tyres), len(t)))
+        if hub_height is not None
+        else radius - np.asarray(deflection, float)[None, :]
+    )
+    height = np.ascontiguousarray(height)
+    rate = np.gradient(height[0], t)
+    angle = np.ascontiguousarray(rotation_angle, dtype=float)
+    loads = np.zeros((len(tyres), len(t)))
+    _vertical_loop(params, height, rate, angle, np.gradient(angle, t), loads)
+    return loads

@@ -1,0 +1,15 @@
+"""Tyre parameters identified from test-stand measurements (``tractor-sim fit``).
+
+One job per module: :mod:`~hohenheim.fit.measurement` reads and validates measurement files,
+:mod:`~hohenheim.fit.parameters` chooses, bounds and scales the parameter vector,
+:mod:`~hohenheim.fit.residuals` simulates the files with the rig's compiled kernel,
+:mod:`~hohenheim.fit.solve` runs the joint least-squares fit,
+:mod:`~hohenheim.fit.statistics` and :mod:`~hohenheim.fit.identifiability` say how well the
+data determine the estimates, :mod:`~hohenheim.fit.tyre_file` and :mod:`~hohenheim.fit.report`
+write the fitted tyre file and ``fit.json``. No MuJoCo, no plotting.
+"""
+
+from hohenheim.fit.measurement import Measurement, read_measurement
+from hohenheim.fit.solve import FitResult, Prediction, fit, predict
+
+__all__ = ["FitResult", "Measurement", "Prediction", "fit", "predict", "read_measurement"]

@@ -1,0 +1,183 @@
+"""Measurement files for the parameter fit: reading and validating them.
+
+Two kinds of CSV file (header row, SI units, one sample a row):
+
+- horizontal (single wheel tester): the rig's replay inputs ``t, v_x, v_y, omega, F_z``
+  (s, m/s, m/s, rad/s, N) and the measured ``F_x`` and/or ``F_y`` (N). A file that
+  ``tractor-sim rig`` wrote is one (its other columns are ignored).
+- vertical: ``t``, ``deflection`` (m, hub displacement from first contact of the unloaded
+  radius, ``r0 - h``) or ``hub_height`` (m, hub above the ground), the measured ``F_z`` (N),
+  and optionally the rotation angle ``phi`` (rad, unwrapped) to identify the runout.
+
+Problems raise :class:`~hohenheim.params.ParameterError`, one line naming the file and what is
+wrong (missing columns, a cell that is not a finite number, time not increasing or steps
+beyond 0.05 s, no measured force).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hohenheim.params import ParameterError
+from hohenheim.rig import RigInputs
+
+#: Replay inputs of a horizontal file (the columns ``tractor-sim rig csv`` reads).
+REPLAY_COLUMNS = ("t", "v_x", "v_y", "omega", "F_z")
+#: Measured horizontal forces; at least one must be present.
+HORIZONTAL_FORCES = ("F_x", "F_y")
+#: Vertical position columns; exactly one is needed.
+VERTICAL_POSITIONS = ("deflection", "hub_height")
+#: Largest time step (s) the kernel is replayed with (as ``tractor-sim rig csv``).
+MAX_STEP = 0.05
+#: Fewest samples a file must have.
+MIN_ROWS = 3
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One measurement file: its kind, time base, inputs and measured forces (SI units).
+
+    ``channels`` maps a measured force name (``F_x``, ``F_y`` or, for a vertical test,
+    ``F_z``) to its samples (N).
+    """
+
+    path: Path
+    kind: str  # "horizontal" or "vertical"
+    t: np.ndarray
+    channels: dict[str, np.ndarray]
+    inputs: RigInputs | None = None  # horizontal: the replay inputs
+    hub_height: np.ndarray | None = None  # vertical: m
+    deflection: np.ndarray | None = None  # vertical: m, r0 - hub height
+    phi: np.ndarray | None = None  # vertical: rad, rotation angle (runout)
+
+    @property
+    def name(self) -> str:
+        """The file's name (for tables and comments)."""
+        return self.path.name
+
+    @property
+    def samples(self) -> int:
+        """Number of samples."""
+        return len(self.t)
+
+
+def _read_table(path: Path) -> tuple[list[str], list[list[str]]]:
+    try:
+        handle = path.open(newline="")
+    except OSError as err:
+        raise ParameterError(f"{path}: cannot read measurement file ({err.strerror})") from None
+    with handle:
+        rows = list(csv.reader(handle))
+    if not rows:
+        raise ParameterError(f"{path}: empty file; expected a header row and data rows")
+    header = [h.strip() for h in rows[0]]
+    duplicates = sorted({h for h in header if header.count(h) > 1})
+    if duplicates:
+        raise ParameterError(f"{path}: duplicate column(s) {', '.join(duplicates)}")
+    return header, [r for r in rows[1:] if any(cell.strip() for cell in r)]
+
+
+def _columns(path: Path, header: list[str], rows: list[list[str]], wanted: list[str]) -> dict:
+    index = {name: header.index(name) for name in wanted}
+    data = np.empty((len(rows), len(wanted)))
+    for number, row in enumerate(rows, start=2):
+        for j, name in enumerate(wanted):
+            cell = row[index[name]].strip() if index[name] < len(row) else ""
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise ParameterError(
+                    f"{path}: row {number}, column {name}: {cell!r} is not a finite number"
+                )
+            data[number - 2, j] = value
+    return {name: data[:, j] for j, name in enumerate(wanted)}
+
+
+def _check_time(path: Path, t: np.ndarray) -> None:
+    if len(t) < MIN_ROWS:
+        raise ParameterError(f"{path}: {len(t)} data row(s); at least {MIN_ROWS} are needed")
+    steps = np.diff(t)
+    if np.any(steps <= 0.0):
+        row = int(np.argmax(steps <= 0.0)) + 3
+        raise ParameterError(
+            f"{path}: row {row}, column t: time must increase (t = {t[row - 2]:g} s after "
+            f"{t[row - 3]:g} s)"
+        )
+    if steps.max() > MAX_STEP:
+        row = int(np.argmax(steps)) + 3
+        raise ParameterError(
+            f"{path}: row {row}, column t: time step {steps.max():g} s; the kernel is replayed "
+            f"with steps in (0, {MAX_STEP:g}] s: resample the file"
+        )
+
+
+def _kind(path: Path, header: list[str]) -> str:
+    horizontal_hint = any(c in header for c in ("v_x", "v_y", "omega", *HORIZONTAL_FORCES))
+    if horizontal_hint:
+        missing = [c for c in REPLAY_COLUMNS if c not in header]
+        if missing:
+            raise ParameterError(
+                f"{path}: missing column(s) {', '.join(missing)}; a horizontal measurement "
+                f"needs {', '.join(REPLAY_COLUMNS)} and the measured F_x and/or F_y"
+            )
+        if not any(c in header for c in HORIZONTAL_FORCES):
+            raise ParameterError(
+                f"{path}: no measured force: a horizontal measurement needs a column F_x "
+                "and/or F_y (N) beside its inputs"
+            )
+        return "horizontal"
+    if any(c in header for c in VERTICAL_POSITIONS):
+        if "t" not in header:
+            raise ParameterError(f"{path}: missing column t (s)")
+        if "F_z" not in header:
+            raise ParameterError(
+                f"{path}: no measured force: a vertical measurement needs the column F_z (N)"
+            )
+        if all(c in header for c in VERTICAL_POSITIONS):
+            raise ParameterError(
+                f"{path}: columns deflection and hub_height both present; give one of them"
+            )
+        return "vertical"
+    raise ParameterError(
+        f"{path}: missing columns: a horizontal measurement needs {', '.join(REPLAY_COLUMNS)} "
+        "and F_x and/or F_y; a vertical one t, deflection or hub_height, and F_z "
+        f"(found: {', '.join(header) or 'no header'})"
+    )
+
+
+def read_measurement(path: str | Path) -> Measurement:
+    """Read and validate one measurement file (horizontal or vertical, see the module)."""
+    path = Path(path)
+    header, rows = _read_table(path)
+    kind = _kind(path, header)
+    if kind == "horizontal":
+        forces = [c for c in HORIZONTAL_FORCES if c in header]
+        data = _columns(path, header, rows, [*REPLAY_COLUMNS, *forces])
+        t = data["t"]
+        _check_time(path, t)
+        if np.any(data["F_z"] < 0.0):
+            row = int(np.argmax(data["F_z"] < 0.0)) + 2
+            raise ParameterError(f"{path}: row {row}, column F_z: wheel load must be >= 0 N")
+        inputs = RigInputs(t, data["v_x"], data["v_y"], data["omega"], data["F_z"])
+        return Measurement(path, kind, t, {c: data[c] for c in forces}, inputs=inputs)
+    position = next(c for c in VERTICAL_POSITIONS if c in header)
+    wanted = ["t", position, "F_z", *(["phi"] if "phi" in header else [])]
+    data = _columns(path, header, rows, wanted)
+    t = data["t"]
+    _check_time(path, t)
+    return Measurement(
+        path,
+        kind,
+        t,
+        {"F_z": data["F_z"]},
+        hub_height=data.get("hub_height"),
+        deflection=data.get("deflection"),
+        phi=data.get("phi"),
+    )
