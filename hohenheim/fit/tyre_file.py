@@ -1,0 +1,143 @@
+"""The fitted tyre file: the start file's text with the fitted values written in.
+
+Only the value (and comment) of each fitted or fixed key changes; every other line, comment and
+key stays as in the start file, so keys this module does not know pass through. Each fitted
+value is commented with its 95 % interval and the files it came from. The result is checked by
+loading it back with the same validation as :func:`hohenheim.params.load_tyre`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+
+from hohenheim.fit.solve import FitResult
+from hohenheim.params import SCHEMA, ParameterError, TyreParams, params_from_dict
+
+_TABLE = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
+_KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)([^#]*?)(\s*)(#.*)?$")
+_NUMBER = re.compile(r"^[+-]?(\d[\d_]*)(\.\d[\d_]*)?([eE][+-]?\d+)?$")
+SHIPPED_PREFIX = "hohenheim/tyres/"
+
+
+def start_text(tyre: TyreParams) -> str | None:
+    """The text of the file ``tyre`` was loaded from (shipped or a path), or None."""
+    source = tyre.source
+    if source.startswith(SHIPPED_PREFIX):
+        resource = resources.files("hohenheim") / "tyres" / source[len(SHIPPED_PREFIX) :]
+        if resource.is_file():
+            return resource.read_text()
+    path = Path(source)
+    if path.is_file():
+        return path.read_text()
+    return None
+
+
+def render(tyre: TyreParams) -> str:
+    """A complete tyre file for ``tyre`` written from scratch (no start file to edit)."""
+    lines = [f'name = "{tyre.name}"', ""]
+    for group, keys in SCHEMA.items():
+        lines.append(f"[{group}]")
+        for key in keys:
+            lines.append(f"{key} = {number(float(getattr(getattr(tyre, group), key)))}")
+        lines.append("")
+    for curve_name, abscissa in (("longitudinal_curve", "slip"), ("lateral_curve", "slip_angle")):
+        curve = getattr(tyre.tyre_ground, curve_name)
+        if curve is not None:
+            lines.append(f"[tyre_ground.{curve_name}]")
+            lines.append(f"{abscissa} = [{', '.join(number(x) for x in curve.xs)}]")
+            lines.append(f"force_ratio = [{', '.join(number(y) for y in curve.ratios)}]")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def number(value: float) -> str:
+    """A TOML float literal for ``value`` with 10 significant digits."""
+    text = f"{value:.10g}"
+    return text if any(c in text for c in ".e") else text + ".0"
+
+
+def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], name: str) -> str:
+    """``text`` with each ``group.key`` of ``values`` set (and its comment replaced by
+    ``comments[key]``) and the top-level ``name`` set to ``name``."""
+    table = ""
+    done: set[str] = set()
+    named = False
+    out = []
+    for line in text.splitlines():
+        header = _TABLE.match(line)
+        if header:
+            table = header.group(1)
+            out.append(line)
+            continue
+        match = _KEY.match(line)
+        if match and table == "" and match.group(2) == "name":
+            named = True
+            out.append(f'{match.group(1)}name = "{name}"')
+            continue
+        full = f"{table}.{match.group(2)}" if match else ""
+        if match and full in values:
+            if not _NUMBER.match(match.group(4).strip()):
+                raise ParameterError(
+                    f"cannot write the fitted {full}: its value in the start file is not a plain "
+                    f"number ({match.group(4).strip()!r})"
+                )
+            indent, key, equals = match.group(1), match.group(2), match.group(3)
+            out.append(f"{indent}{key}{equals}{number(values[full])}  # {comments[full]}")
+            done.add(full)
+            continue
+        out.append(line)
+    missing = [k for k in values if k not in done]
+    if missing:
+        raise ParameterError(
+            f"cannot write the fitted value(s) {', '.join(missing)}: not found as 'key = number' "
+            "in their table of the start file"
+        )
+    if not named:
+        out.insert(0, f'name = "{name}"')
+    return "\n".join(out) + "\n"
+
+
+def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
+    """The fitted tyre file's text for ``result`` (fitted from the files ``sources``)."""
+    start = result.start_tyre
+    values: dict[str, float] = {e.name: e.value for e in result.estimates}
+    files = ", ".join(sources)
+    comments = {}
+    for e in result.estimates:
+        interval = (
+            f"[{e.low:.4g}, {e.high:.4g}] {e.unit}"
+            if math.isfinite(e.std_error)
+            else "not determined by the data"
+        )
+        bound = "; ON A BOUND of its range" if e.on_bound else ""
+        comments[e.name] = f"FITTED: 95 % interval {interval}, from {files}{bound}"
+    for name, value in result.fixed.items():
+        values[name] = value
+        comments[name] = "FIXED at this value in the fit"
+    name = f"{start.name}-fitted"
+    text = start_text(start)
+    header = [
+        f"# Fitted by tractor-sim fit from {files} (loss {result.loss}),",
+        f"# starting from {start.source}. Values not marked FITTED or FIXED are the start file's.",
+    ]
+    body = edit(text if text is not None else render(start), values, comments, name)
+    return "\n".join(header) + "\n" + body
+
+
+def write_fitted(result: FitResult, path: str | Path, sources: Sequence[str]) -> Path:
+    """Write the fitted tyre file to ``path`` and check it loads back with the fitted values."""
+    path = Path(path)
+    text = fitted_text(result, sources)
+    loaded = params_from_dict(tomllib.loads(text), str(path))
+    for e in result.estimates:
+        group, key = e.name.split(".", 1)
+        back = float(getattr(getattr(loaded, group), key))
+        if not math.isclose(back, e.value, rel_tol=1e-9, abs_tol=1e-300):
+            raise ParameterError(f"{path}: {e.name} reads back as {back!r}, not {e.value!r}")
+    path.write_text(text)
+    return path
