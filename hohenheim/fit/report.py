@@ -70,6 +70,7 @@ def fit_dict(result: FitResult, fitted_file: str | None = None) -> dict[str, Any
             "matrix": [[_num(v) for v in row] for row in result.correlation],
         },
         "files": [_file_dict(f) for f in result.files],
+        "ignored_channels": [list(pair) for pair in result.ignored],
         "cost": result.cost,
         "start_cost": result.start_cost,
         "residual_variance": result.residual_variance,
@@ -89,6 +90,7 @@ def prediction_dict(prediction: Prediction) -> dict[str, Any]:
         "tyre": prediction.tyre.name,
         "tyre_file": prediction.tyre.source,
         "files": [_file_dict(f) for f in prediction.files],
+        "ignored_channels": [list(pair) for pair in prediction.ignored],
     }
 
 
@@ -139,6 +141,14 @@ def file_lines(files: tuple[FileFit, ...]) -> list[str]:
                 f"noise {c.noise:.3g} N"
             )
     return lines
+
+
+def ignored_lines(ignored: tuple[tuple[str, str], ...]) -> list[str]:
+    """The channels left out of the residuals (not excited)."""
+    if not ignored:
+        return []
+    names = ", ".join(f"{f} {c}" for f, c in ignored)
+    return [f"not fitted (not excited, range below 1 % of the file's largest): {names}"]
 
 
 def summary_lines(result: FitResult) -> list[str]:

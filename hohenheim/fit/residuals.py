@@ -6,7 +6,9 @@ scale makes files and channels comparable: with ``normalise="noise"`` (the defau
 channel's noise level estimated from the measurement (:mod:`hohenheim.fit.noise`), so that every
 residual has about unit variance and the statistics of :mod:`hohenheim.fit.statistics` hold;
 with ``"range"`` it is the channel's measured range. Either is floored at
-:data:`SCALE_FLOOR` times the file's largest measured range (noise-free data).
+:data:`SCALE_FLOOR` times the file's largest measured range (noise-free data). A channel that
+is not excited (its range below 1 % of the file's largest, e.g. F_x of a steer ramp at zero
+slip) carries no information about the parameters and is left out.
 
 The finite-difference Jacobian runs all perturbed parameter sets of one Jacobian as wheels of
 one kernel pass (the kernel steps N wheels at once), so a Jacobian costs one compiled loop per
@@ -23,7 +25,7 @@ import numpy as np
 from hohenheim import rig
 from hohenheim.fit.measurement import Measurement
 from hohenheim.fit.noise import noise_level
-from hohenheim.fit.parameters import ParameterSpace
+from hohenheim.fit.parameters import ParameterSpace, excited_channels
 from hohenheim.params import ParameterError, TyreParams
 
 NORMALISATIONS = ("noise", "range")
@@ -89,9 +91,14 @@ class Problem:
         self.weights = weights
         self.normalise = normalise
         self.channels: list[Channel] = []
+        self.ignored: list[tuple[str, str]] = []  # (file, channel) not excited
         for i, m in enumerate(self.measurements):
             largest = max(float(np.ptp(v)) for v in m.channels.values())
+            excited = excited_channels(m)
             for name, measured in m.channels.items():
+                if name not in excited:
+                    self.ignored.append((m.name, name))
+                    continue
                 span = float(np.ptp(measured))
                 noise = noise_level(measured)
                 basis = noise if normalise == "noise" else span

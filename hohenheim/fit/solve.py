@@ -33,6 +33,8 @@ SOFT_L1_NOISE_LEVELS = 3.0
 TOLERANCE = 1e-12
 #: Evaluations allowed per fitted parameter.
 EVALUATIONS_PER_PARAMETER = 100
+#: An estimate this close to a bound (in scaled units) counts as on the bound.
+BOUND_TOLERANCE = 1e-6
 #: The start cannot be improved when every channel's start r.m.s. residual is within this
 #: factor of its noise level.
 AT_NOISE = 1.2
@@ -123,6 +125,7 @@ class FitResult:
     residual_variance: float
     warnings: tuple[str, ...]
     fixed: dict[str, float]
+    ignored: tuple[tuple[str, str], ...] = ()  # (file, channel) left out: not excited
 
     @property
     def names(self) -> list[str]:
@@ -144,6 +147,7 @@ class Prediction:
 
     tyre: TyreParams
     files: tuple[FileFit, ...]
+    ignored: tuple[tuple[str, str], ...] = ()  # (file, channel) left out: not excited
 
 
 def _file_fits(
@@ -172,9 +176,9 @@ def _file_fits(
                 weight=problem.weights[i],
                 channels=tuple(channels),
                 t=m.t,
-                measured=dict(m.channels),
-                model={c: v[0] for c, v in model[i].items()},
-                start=None if start is None else {c: v[1] for c, v in model[i].items()},
+                measured={c.name: m.channels[c.name] for c in channels},
+                model={c.name: model[i][c.name][0] for c in channels},
+                start=None if start is None else {c.name: model[i][c.name][1] for c in channels},
             )
         )
     return tuple(files)
@@ -282,10 +286,12 @@ def fit(
         stats = uncertainty(r, jac, values, space.slopes(values))
     tyre = space.tyre(values)
     on_bound = [
-        bool(result.active_mask[i] != 0)
-        or math.isclose(values[i], p.low, rel_tol=1e-9, abs_tol=1e-12)
-        or math.isclose(values[i], p.high, rel_tol=1e-9)
-        for i, p in enumerate(space.parameters)
+        bool(
+            result.active_mask[i] != 0
+            or result.x[i] - low[i] < BOUND_TOLERANCE
+            or high[i] - result.x[i] < BOUND_TOLERANCE
+        )
+        for i in range(space.size)
     ]
     estimates = tuple(
         Estimate(
@@ -330,6 +336,7 @@ def fit(
         residual_variance=stats.residual_variance,
         warnings=tuple(warnings),
         fixed={name: value for name, value in fixed.items()},
+        ignored=tuple(problem.ignored),
     )
 
 
@@ -342,4 +349,4 @@ def predict(
     # An empty parameter space: the problem only scales and simulates, nothing is fitted.
     space = ParameterSpace.build(tyre, [])
     problem = Problem(measurements, space, None, normalise)
-    return Prediction(tyre, _file_fits(problem, tyre, None))
+    return Prediction(tyre, _file_fits(problem, tyre, None), tuple(problem.ignored))

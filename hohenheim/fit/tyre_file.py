@@ -121,6 +121,20 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
         comments[name] = "FIXED at this value in the fit"
     name = f"{start.name}-fitted"
     text = start_text(start)
+    if text is not None:
+        # Values the start tyre holds that differ from its file (set in code) are written too.
+        on_file = params_from_dict(tomllib.loads(text), start.source)
+        for group, keys in SCHEMA.items():
+            for key in keys:
+                full = f"{group}.{key}"
+                mine = getattr(getattr(start, group), key)
+                if (
+                    full not in values
+                    and isinstance(mine, int | float)
+                    and mine != getattr(getattr(on_file, group), key)
+                ):
+                    values[full] = float(mine)
+                    comments[full] = "the fit's start value (differs from the start file)"
     header = [
         f"# Fitted by tractor-sim fit from {files} (loss {result.loss}),",
         f"# starting from {start.source}. Values not marked FITTED or FIXED are the start file's.",

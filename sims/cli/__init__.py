@@ -29,6 +29,7 @@ COMMAND_MODULES: list[str] = [
     "sims.cli.modes",
     "sims.cli.sweep",
     "sims.cli.render",
+    "sims.cli.fit",
 ]
 
 

@@ -1,0 +1,309 @@
+"""``tractor-sim fit``: tyre parameters identified from test-stand measurements.
+
+``tractor-sim fit DATA.csv [DATA.csv ...] --tyre START --params LIST --out DIR`` fits the
+parameters to all files jointly and writes ``DIR/<tyre>-fitted.toml``, ``DIR/fit.json`` and
+``DIR/fit.png``; ``tractor-sim fit --predict FITTED.toml DATA.csv ...`` reports a tyre file's
+residuals on files not used in its fit (``DIR/predict.json``, ``DIR/fit.png``). Values on the
+command line are SI (``--start lateral_c1=90e3`` in N/m^c2). The library is
+:mod:`hohenheim.fit`; :func:`demo_fit` is the demo's fit step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hohenheim import TyreParams, rig, shipped_tyres
+from hohenheim.fit import FitResult, fit, predict, read_measurement
+from hohenheim.fit.measurement import Measurement
+from hohenheim.fit.parameters import SYMBOLS, value_of
+from hohenheim.fit.report import (
+    file_lines,
+    fit_dict,
+    ignored_lines,
+    parameter_lines,
+    prediction_dict,
+    summary_lines,
+    write_json,
+)
+from hohenheim.fit.tyre_file import write_fitted
+from sims.cli.rig import DEFAULT_TYRE, KMH, load_tyre_option
+from sims.errors import UserError
+
+
+def _split(values: Sequence[str]) -> list[str]:
+    return [item.strip() for text in values for item in text.split(",") if item.strip()]
+
+
+def _assignment(option: str, text: str, value_required: bool) -> tuple[str, float | None]:
+    if "=" not in text:
+        if value_required:
+            raise UserError(f"{option} {text!r}: expected NAME=VALUE (SI units)")
+        return text.strip(), None
+    name, raw = text.split("=", 1)
+    try:
+        value = float(raw)
+    except ValueError:
+        raise UserError(f"{option} {text!r}: {raw.strip()!r} is not a number (SI units)") from None
+    if not math.isfinite(value):
+        raise UserError(f"{option} {text!r}: the value must be finite")
+    return name.strip(), value
+
+
+def _weights(text: str | None, count: int) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        weights = [float(w) for w in text.split(",")]
+    except ValueError:
+        raise UserError(f"--weights {text!r}: expected numbers W1,W2,... one per file") from None
+    if len(weights) != count:
+        raise UserError(f"--weights: {len(weights)} weight(s) for {count} file(s); give one each")
+    if not all(w > 0 and math.isfinite(w) for w in weights):
+        raise UserError(f"--weights {text!r}: every weight must be > 0")
+    return weights
+
+
+def fitted_file_name(tyre: TyreParams) -> str:
+    """``<tyre>-fitted.toml`` with characters unsafe in a file name replaced."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", tyre.name) + "-fitted.toml"
+
+
+def _print_warnings(warnings: Sequence[str]) -> None:
+    for w in warnings:
+        print(f"  warning: {w}")
+
+
+def write_fit(
+    result: FitResult, out: Path, sources: Sequence[str], title: str
+) -> tuple[Path, Path, Path]:
+    """Write the fitted tyre file, ``fit.json`` and ``fit.png`` into ``out`` (created)."""
+    from sims.viz.fit_plot import plot_fit  # matplotlib only when plotting
+
+    out.mkdir(parents=True, exist_ok=True)
+    toml = write_fitted(result, out / fitted_file_name(result.start_tyre), sources)
+    json_path = write_json(fit_dict(result, str(toml)), out / "fit.json")
+    png = plot_fit(result.files, out / "fit.png", title, "fitted")
+    return toml, json_path, png
+
+
+def print_fit(result: FitResult, reference: dict[str, float] | None = None) -> None:
+    """The table, the per-file residuals, the counts and the warnings."""
+    for line in parameter_lines(result, reference, "paper"):
+        print(f"  {line}")
+    for line in file_lines(result.files) + ignored_lines(result.ignored) + summary_lines(result):
+        print(f"  {line}")
+    _print_warnings(result.warnings)
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    """``fit``: the joint fit, or with ``--predict`` the held-out residuals."""
+    out = Path(args.out)
+    if args.predict is not None:
+        for option, given in (
+            ("--params", args.params),
+            ("--fix", args.fix),
+            ("--start", args.start),
+            ("--weights", args.weights),
+        ):
+            if given:
+                raise UserError(f"--predict checks a finished tyre file; {option} does not apply")
+        tyre = load_tyre_option(args.predict)
+        measurements = [read_measurement(path) for path in args.files]
+        prediction = predict(tyre, measurements, normalise=args.normalise)
+        from sims.viz.fit_plot import plot_fit
+
+        out.mkdir(parents=True, exist_ok=True)
+        json_path = write_json(prediction_dict(prediction), out / "predict.json")
+        title = f"held-out check of {tyre.name} ({tyre.source})"
+        png = plot_fit(prediction.files, out / "fit.png", title, "predicted")
+        print(title)
+        for line in file_lines(prediction.files) + ignored_lines(prediction.ignored):
+            print(f"  {line}")
+        print(f"  wrote {json_path} and {png}")
+        return 0
+    tyre = load_tyre_option(args.tyre)
+    measurements = [read_measurement(path) for path in args.files]
+    fix = dict(_assignment("--fix", t, False) for t in _split(args.fix))
+    start = dict(_assignment("--start", t, True) for t in _split(args.start))
+    params = _split(args.params) or None
+    result = fit(
+        measurements,
+        tyre,
+        params=params,
+        fix=fix,
+        start=start,
+        loss=args.loss,
+        weights=_weights(args.weights, len(measurements)),
+        normalise=args.normalise,
+    )
+    sources = [m.name for m in measurements]
+    title = f"fit of {tyre.name} to {', '.join(sources)} ({args.loss})"
+    print(title)
+    print_fit(result)
+    paths = write_fit(result, out, sources, title)
+    print(f"  wrote {paths[0]}, {paths[1]} and {paths[2]}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``fit`` command."""
+    parser = subparsers.add_parser(
+        "fit",
+        help="identify tyre parameters from test-stand measurements",
+        description="Fit tyre parameters to measurement files jointly (scipy least_squares "
+        "through the rig's kernel), or with --predict check a tyre file on held-out files. "
+        "Horizontal files: t,v_x,v_y,omega,F_z and the measured F_x and/or F_y; vertical "
+        "files: t, deflection or hub_height, F_z and optionally phi. SI units throughout.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("files", nargs="+", metavar="DATA.csv", help="measurement files")
+    parser.add_argument(
+        "--tyre",
+        default=DEFAULT_TYRE,
+        metavar="START",
+        help=f"start tyre: shipped ({', '.join(shipped_tyres())}) or a tyre TOML path",
+    )
+    parser.add_argument(
+        "--params",
+        action="append",
+        default=[],
+        metavar="LIST",
+        help="parameters to fit, comma-separated: group.key, a unique key (lateral_c1), the "
+        f"paper's symbol ({', '.join(SYMBOLS)}) or a group (stiffness, damping, tyre_ground, "
+        "geometry); default: chosen from the measured columns",
+    )
+    parser.add_argument(
+        "--fix",
+        action="append",
+        default=[],
+        metavar="NAME[=VALUE]",
+        help="hold a parameter (at VALUE, SI, or the start file's value); repeatable",
+    )
+    parser.add_argument(
+        "--start",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="start value of a fitted parameter (SI); repeatable",
+    )
+    parser.add_argument(
+        "--loss",
+        choices=("linear", "soft_l1"),
+        default="linear",
+        help="least-squares loss; soft_l1 is robust to outliers",
+    )
+    parser.add_argument(
+        "--weights", default=None, metavar="W1,W2,...", help="one weight per file (> 0)"
+    )
+    parser.add_argument(
+        "--normalise",
+        choices=("noise", "range"),
+        default="noise",
+        help="residual scale per channel: its estimated noise level, or its measured range",
+    )
+    parser.add_argument(
+        "--predict",
+        default=None,
+        metavar="FITTED.toml",
+        help="no fit: the residuals of this tyre file on the given (held-out) files",
+    )
+    parser.add_argument("--out", default="out/fit", metavar="DIR", help="output directory")
+    parser.set_defaults(func=cmd_fit)
+
+
+# --- the demo's fit step ---------------------------------------------------------------------
+
+DEMO_TYRE = "520-70R38"
+DEMO_NOISE = 0.02  # Gaussian noise, fraction of each channel's range
+DEMO_SEED = 2006
+DEMO_DT = 0.002  # s
+DEMO_LOAD = 20e3  # N
+#: The paper's values (single wheel tester, 520/70 R38, 1.2 bar, 20 kN), SI.
+PAPER_VALUES = {
+    "stiffness.longitudinal_c1": 300e3,
+    "stiffness.longitudinal_c2": 0.95,
+    "damping.longitudinal": 270.0,
+    "stiffness.lateral_c1": 88.25e3,
+    "stiffness.lateral_c2": 0.96,
+    "damping.lateral": 2700.0,
+}
+#: Fitted in the demo: the paper's six plus the characteristic curves.
+DEMO_PARAMS = ("c1x", "c2x", "d_x", "mu_x", "k_x", "c1y", "c2y", "d_y", "mu_y", "k_y")
+
+
+def synthetic_measurement(
+    tyre: TyreParams, inputs: rig.RigInputs, path: Path, noise: float, seed: int
+) -> Path:
+    """Write a rig run of ``tyre`` with Gaussian noise (``noise`` times each force's range)
+    added to F_x and F_y as a measurement file at ``path``."""
+    result = rig.run(tyre, inputs)
+    rng = np.random.default_rng(seed)
+    columns = dict(result.columns)
+    for name in ("F_x", "F_y"):
+        span = float(np.ptp(columns[name]))
+        columns[name] = columns[name] + noise * span * rng.standard_normal(len(columns[name]))
+    rig.RigResult(columns).write_csv(path)
+    return path
+
+
+def paper_manoeuvres(tyre: TyreParams) -> dict[str, rig.RigInputs]:
+    """The paper's rig manoeuvres, 10 s each: steer ramps to 8 deg at 2 and 5 km/h and 5 and
+    10 deg/s, and a slip sweep at 4 deg (-60 % to +60 % in 5 s at 2 km/h after 5 s held)."""
+    cases = {}
+    for speed_kmh, rate in ((2.0, 5.0), (2.0, 10.0), (5.0, 5.0), (5.0, 10.0)):
+        final = math.radians(8.0)
+        hold = 10.0 - 8.0 / rate
+        cases[f"ramp-{speed_kmh:g}kmh-{rate:g}degs.csv"] = rig.steer_ramp(
+            tyre, speed_kmh * KMH, math.radians(rate), final, DEMO_LOAD, DEMO_DT, hold=hold
+        )
+    cases["sweep-4deg.csv"] = rig.slip_sweep(
+        tyre, 2.0 * KMH, math.radians(4.0), -0.6, 0.6, 5.0, DEMO_LOAD, DEMO_DT, lead_in=5.0
+    )
+    return cases
+
+
+def demo_fit(out_root: Path) -> None:
+    """The demo's fit: synthetic measurements of the 520/70 R38 with 2 % noise, fitted from a
+    start 30 % off; the table beside the paper's values; the held-out ramp predicted."""
+    from hohenheim import load_tyre
+
+    out = Path(out_root) / "fit"
+    data = out / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    truth = load_tyre(DEMO_TYRE)
+    paths = {}
+    for i, (name, inputs) in enumerate(paper_manoeuvres(truth).items()):
+        paths[name] = synthetic_measurement(truth, inputs, data / name, DEMO_NOISE, DEMO_SEED + i)
+    held_out = "ramp-5kmh-10degs.csv"
+    measurements: list[Measurement] = [
+        read_measurement(p) for n, p in paths.items() if n != held_out
+    ]
+    start = truth.with_values(
+        **{
+            SYMBOLS[s]: value_of(truth, SYMBOLS[s]) * (1.3 if i % 2 == 0 else 0.7)
+            for i, s in enumerate(DEMO_PARAMS)
+        }
+    )
+    result = fit(measurements, start, params=list(DEMO_PARAMS))
+    print(
+        f"  {DEMO_TYRE} from {len(measurements)} synthetic rig files ({100 * DEMO_NOISE:g} % "
+        "noise), start 30 % off the truth; paper column: the single wheel tester's values"
+    )
+    print_fit(result, PAPER_VALUES)
+    sources = [m.name for m in measurements]
+    toml, json_path, png = write_fit(result, out, sources, f"fit of {DEMO_TYRE} (synthetic)")
+    check = predict(result.tyre, [read_measurement(paths[held_out])])
+    channel = next(c for c in check.files[0].channels if c.name == "F_y")
+    print(
+        f"  held-out {held_out}: F_y r.m.s. residual {channel.rms:.4g} N = "
+        f"{100 * channel.rms / channel.peak:.2f} % of its peak {channel.peak:.4g} N "
+        f"(noise {channel.noise:.3g} N)"
+    )
+    print(f"  wrote {toml}, {json_path} and {png}")
