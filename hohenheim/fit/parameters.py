@@ -206,7 +206,10 @@ class Scaled:
         return math.log(value) if self.log else value / self.scale
 
     def from_x(self, x: float) -> float:
-        """SI value of the scaled ``x``, kept within the bounds (rounding)."""
+        """SI value of the scaled ``x``, kept within the bounds (rounding); the start's scaled
+        value gives the start exactly."""
+        if x == self.to_x(self.start):
+            return self.start
         value = math.exp(x) if self.log else x * self.scale
         return min(max(value, self.low), self.high)
 
