@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from fit_cases import measure, slip_sweep, steer_ramp
 
 from hohenheim import ParameterError, load_tyre
 from hohenheim.fit.parameters import ParameterSpace, resolve_name, select
 from hohenheim.params import SCHEMA
-from fit_cases import measure, slip_sweep, steer_ramp
 
 
 @pytest.fixture(scope="module")

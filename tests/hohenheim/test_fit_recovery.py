@@ -9,13 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fit_cases import measure, perturbed, slip_sweep, steer_ramp
+
 from hohenheim import kernel, load_tyre
 from hohenheim.fit import fit, predict
 from hohenheim.fit.measurement import Measurement
-from hohenheim.fit.parameters import SYMBOLS, value_of
-from hohenheim.fit.parameters import ParameterSpace
+from hohenheim.fit.parameters import SYMBOLS, ParameterSpace, value_of
 from hohenheim.fit.residuals import FORWARD_STEP, Problem
 
 TEN = ["c1x", "c2x", "d_x", "mu_x", "k_x", "c1y", "c2y", "d_y", "mu_y", "k_y"]

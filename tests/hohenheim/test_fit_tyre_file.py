@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fit_cases import measure, perturbed, steer_ramp
+
 from hohenheim import ParameterError, load_tyre, rig
 from hohenheim.fit import fit
 from hohenheim.fit.report import fit_dict, write_json
