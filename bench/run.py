@@ -19,6 +19,7 @@ SECTIONS: list[str] = [
     "bench.tractor_bench",
     "bench.batch_bench",
     "bench.render_bench",
+    "bench.fit_bench",
 ]
 
 
