@@ -37,8 +37,8 @@ from sims.cli.rig import DEFAULT_TYRE, KMH, load_tyre_option
 from sims.errors import UserError
 
 
-def _split(values: Sequence[str]) -> list[str]:
-    return [item.strip() for text in values for item in text.split(",") if item.strip()]
+def _split(values: Sequence[str] | None) -> list[str]:
+    return [item.strip() for text in values or [] for item in text.split(",") if item.strip()]
 
 
 def _assignment(option: str, text: str, value_required: bool) -> tuple[str, float | None]:
@@ -173,7 +173,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--params",
         action="append",
-        default=[],
+        default=None,
         metavar="LIST",
         help="parameters to fit, comma-separated: group.key, a unique key (lateral_c1), the "
         f"paper's symbol ({', '.join(SYMBOLS)}) or a group (stiffness, damping, tyre_ground, "
@@ -182,14 +182,14 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--fix",
         action="append",
-        default=[],
+        default=None,
         metavar="NAME[=VALUE]",
         help="hold a parameter (at VALUE, SI, or the start file's value); repeatable",
     )
     parser.add_argument(
         "--start",
         action="append",
-        default=[],
+        default=None,
         metavar="NAME=VALUE",
         help="start value of a fitted parameter (SI); repeatable",
     )

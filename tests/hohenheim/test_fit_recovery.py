@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fit_cases import measure, perturbed, slip_sweep, steer_ramp
 
-from hohenheim import kernel, load_tyre
+from hohenheim import kernel, load_tyre, pack_params
 from hohenheim.fit import fit, predict
 from hohenheim.fit.measurement import Measurement
 from hohenheim.fit.parameters import SYMBOLS, ParameterSpace, value_of
@@ -115,30 +115,36 @@ def test_start_at_the_truth_cannot_improve(truth) -> None:
     assert not any(w.startswith("cannot improve") for w in off.warnings)
 
 
-def test_vertical_test_identifies_stiffness_damping_and_runout(truth) -> None:
-    """A rolling vertical test (hub oscillating at 2 Hz, wheel turning at 10 km/h) of a tyre
-    with 3 mm runout at 0.7 rad: c_z, d_z and the runout come back from a start 30 % off."""
-    tyre = truth.with_values(**{SYMBOLS["e_ro"]: 0.003, SYMBOLS["phi_ro"]: 0.7})
+def _vertical_test(tyre):
+    """A rolling vertical test: hub oscillating at 2 Hz, wheel turning at 10 km/h; the load
+    from the kernel's vertical law (rates by central differences, as the fit takes them)."""
     t = np.arange(0.0, 4.0, 0.002)
     deflection = 0.045 + 0.01 * np.sin(2 * math.pi * 2.0 * t)
     phi = (10 / 3.6) / tyre.geometry.rolling_radius * t
-    params = tyre.geometry, tyre.stiffness, tyre.damping
-    rate = np.gradient(-deflection, t)
-    phi_rate = np.gradient(phi, t)
-    from hohenheim import pack_params
-
+    height = tyre.geometry.unloaded_radius - deflection
     row = pack_params([tyre])[0][0]
-    load = np.array(
-        [
-            kernel.vertical_force(row, params[0].unloaded_radius - d, r, p, w)[0]
-            for d, r, p, w in zip(deflection, rate, phi, phi_rate, strict=True)
-        ]
+    inputs = zip(height, np.gradient(height, t), phi, np.gradient(phi, t), strict=True)
+    load = np.array([kernel.vertical_force(row, h, r, p, w)[0] for h, r, p, w in inputs])
+    return t, deflection, height, phi, load
+
+
+def test_vertical_test_identifies_stiffness_damping_and_runout(truth) -> None:
+    """A tyre with 3 mm runout at 0.7 rad: c_z, d_z and the runout come back from a start
+    30 % off; from the hub height, the unloaded radius too."""
+    tyre = truth.with_values(**{SYMBOLS["e_ro"]: 0.003, SYMBOLS["phi_ro"]: 0.7})
+    t, deflection, height, phi, load = _vertical_test(tyre)
+    by_deflection = Measurement(
+        Path("v.csv"), "vertical", t, {"F_z": load}, deflection=deflection, phi=phi
     )
-    m = Measurement(Path("vertical.csv"), "vertical", t, {"F_z": load}, deflection=deflection,
-                    phi=phi)  # fmt: skip
     names = ["c_z", "d_z", "e_ro", "phi_ro"]
-    result = fit([m], tyre.with_values(**perturbed(tyre, names)), params=None)
+    result = fit([by_deflection], tyre.with_values(**perturbed(tyre, names)))
     assert result.names == [SYMBOLS[s] for s in names]  # the default with a rotation angle
+    for e in result.estimates:
+        assert e.value == pytest.approx(value_of(tyre, e.name), rel=1e-4), e.name
+    by_height = Measurement(Path("h.csv"), "vertical", t, {"F_z": load}, hub_height=height, phi=phi)
+    names = ["c_z", "d_z", "r0"]
+    start = tyre.with_values(**perturbed(tyre, names, 0.03))
+    result = fit([by_height], start, params=names)
     for e in result.estimates:
         assert e.value == pytest.approx(value_of(tyre, e.name), rel=1e-4), e.name
 
