@@ -165,6 +165,11 @@ def select(
             chosen.append(full)
     for name in chosen:
         _check_fittable(name, tyre, "--params")
+    if SYMBOLS["r0"] in chosen and SYMBOLS["r_dyn"] in chosen:
+        raise ParameterError(
+            "--params: r0 and r_dyn cannot be fitted together (r_dyn must not exceed r0); "
+            "fit one with the other fixed"
+        )
     if not chosen:
         raise ParameterError(
             "--params: no parameter left to fit (the measured columns excite none of the "

@@ -95,6 +95,11 @@ class Problem:
         for i, m in enumerate(self.measurements):
             largest = max(float(np.ptp(v)) for v in m.channels.values())
             excited = excited_channels(m)
+            if not excited:
+                raise ParameterError(
+                    f"{m.path}: the measured force(s) {', '.join(m.channels)} do not vary; "
+                    "nothing to fit"
+                )
             for name, measured in m.channels.items():
                 if name not in excited:
                     self.ignored.append((m.name, name))

@@ -21,7 +21,7 @@ from threadpoolctl import threadpool_limits
 
 from hohenheim.fit.identifiability import warnings_for
 from hohenheim.fit.measurement import Measurement
-from hohenheim.fit.parameters import ParameterSpace, resolve_name, select, unit_of
+from hohenheim.fit.parameters import ParameterSpace, resolve_name, select, unit_of, value_of
 from hohenheim.fit.residuals import Problem
 from hohenheim.fit.statistics import uncertainty
 from hohenheim.params import ParameterError, TyreParams
@@ -124,7 +124,7 @@ class FitResult:
     message: str
     residual_variance: float
     warnings: tuple[str, ...]
-    fixed: dict[str, float]
+    fixed: dict[str, float]  # held parameters and their values (SI)
     ignored: tuple[tuple[str, str], ...] = ()  # (file, channel) left out: not excited
 
     @property
@@ -335,7 +335,7 @@ def fit(
         message=str(result.message),
         residual_variance=stats.residual_variance,
         warnings=tuple(warnings),
-        fixed={name: value for name, value in fixed.items()},
+        fixed={resolve_name(n, "--fix"): value_of(base, resolve_name(n, "--fix")) for n in fix},
         ignored=tuple(problem.ignored),
     )
 

@@ -88,6 +88,8 @@ ROWS = "0,0.5,0,0.6,2e4,0\n0.002,0.5,0,0.6,2e4,10\n0.004,0.5,0,0.6,2e4,20\n"
          "0.004,0.5,0,0.6,2e4,2\n", [], "column omega: 'nan' is not a finite number"),
         ("t,v_x,v_y,omega,F_z\n" + "\n".join(r.rsplit(",", 1)[0] for r in ROWS.split()), [],
          "no measured force"),
+        ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS.replace(",10\n", ",0\n").replace(",20\n", ",0\n"),
+         [], "do not vary"),
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--params", "c1y,stiffnes"], "unknown parameter"),
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--params", "c1y", "--fix", "lateral_c1"],
          "cannot be fixed and fitted at once"),
