@@ -63,6 +63,16 @@ def simulate(tyres: Sequence[TyreParams], measurement: Measurement) -> dict[str,
     return {"F_z": loads}
 
 
+def check_varies(measurements: Sequence[Measurement]) -> None:
+    """A file whose measured forces are all constant is a :class:`ParameterError`."""
+    for m in measurements:
+        if not excited_channels(m):
+            raise ParameterError(
+                f"{m.path}: the measured force(s) {', '.join(m.channels)} do not vary; "
+                "nothing to fit"
+            )
+
+
 class Problem:
     """The weighted residuals of all files as a function of the scaled parameter vector."""
 
@@ -83,6 +93,7 @@ class Problem:
                 f"--weights: {len(weights)} weight(s) for {len(measurements)} file(s); give "
                 "one per file"
             )
+        check_varies(measurements)
         for m, w in zip(measurements, weights, strict=True):
             if not (w > 0.0 and np.isfinite(w)):
                 raise ParameterError(f"--weights: {m.name}: weight {w:g} must be > 0")
@@ -95,11 +106,6 @@ class Problem:
         for i, m in enumerate(self.measurements):
             largest = max(float(np.ptp(v)) for v in m.channels.values())
             excited = excited_channels(m)
-            if not excited:
-                raise ParameterError(
-                    f"{m.path}: the measured force(s) {', '.join(m.channels)} do not vary; "
-                    "nothing to fit"
-                )
             for name, measured in m.channels.items():
                 if name not in excited:
                     self.ignored.append((m.name, name))

@@ -22,7 +22,7 @@ from threadpoolctl import threadpool_limits
 from hohenheim.fit.identifiability import warnings_for
 from hohenheim.fit.measurement import Measurement
 from hohenheim.fit.parameters import ParameterSpace, resolve_name, select, unit_of, value_of
-from hohenheim.fit.residuals import Problem
+from hohenheim.fit.residuals import Problem, check_varies
 from hohenheim.fit.statistics import uncertainty
 from hohenheim.params import ParameterError, TyreParams
 
@@ -238,6 +238,7 @@ def fit(
         raise ParameterError(f"--loss {loss}: must be one of {', '.join(LOSSES)}")
     if not measurements:
         raise ParameterError("fit: no measurement file given")
+    check_varies(measurements)
     fix = dict(fix or {})
     fixed, starts = _overrides(fix, start or {})
     base = start_tyre.with_values(**fixed, **starts) if fixed or starts else start_tyre
