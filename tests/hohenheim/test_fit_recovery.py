@@ -61,8 +61,13 @@ def test_intervals_cover_the_truth_at_their_nominal_rate(truth) -> None:
 
 def test_paper_case_recovers_the_parameters_and_predicts_the_held_out_ramp(truth) -> None:
     """Steer ramps at 2 and 5 km/h (5 and 10 deg/s) and a 4 deg slip sweep of the 520/70 R38
-    with 1 % noise, 10 s at 2 ms each; the ramp at 10 deg/s and 5 km/h held out. (Each of the
-    ten intervals covers the truth with 95 %; the coverage rate itself is the test above.)"""
+    with 1 % noise, 10 s at 2 ms each; the ramp at 10 deg/s and 5 km/h held out.
+
+    One noise draw: each 95 % interval misses the truth with 5 % probability, so all ten
+    covering it at once happens in only about 60 % of draws (the coverage rate itself is the
+    test above). Asserted: at least 8 of the 10 intervals cover the truth (fails for about 1 %
+    of draws) and every estimate lies within 3.29 standard errors (the 99.9 % interval; for
+    ten parameters jointly about 99 %)."""
     rng = np.random.default_rng(7)
     fitted = [
         measure(truth, steer_ramp(truth, 2, 5, 10.0, 0.002), "ramp-2-5.csv", 0.01, rng),
@@ -72,8 +77,11 @@ def test_paper_case_recovers_the_parameters_and_predicts_the_held_out_ramp(truth
     ]
     start = truth.with_values(**perturbed(truth, TEN))
     result = fit(fitted, start, params=TEN)
+    covered = [e.low <= value_of(truth, e.name) <= e.high for e in result.estimates]
+    missed = [e.name for e, ok in zip(result.estimates, covered, strict=True) if not ok]
+    assert sum(covered) >= 8, missed
     for e in result.estimates:
-        assert e.low <= value_of(truth, e.name) <= e.high, (e.name, e.low, e.high)
+        assert abs(e.value - value_of(truth, e.name)) < 3.29 * e.std_error, e
     held_out = measure(truth, steer_ramp(truth, 5, 10, 10.0, 0.002), "ramp-5-10.csv")
     check = predict(result.tyre, [held_out]).files[0]
     error = np.abs(check.model["F_y"] - held_out.channels["F_y"]).max()
