@@ -206,8 +206,25 @@ def demo_video(out_root: Path) -> None:
 
 
 #: The demo's steps, run in order.
+def combined_slip_forms(out_root: Path) -> None:
+    """The three combined-slip forms side by side at 4 deg (5 s and quasi-static sweeps)."""
+    from sims.viz.combined_slip import plot_combined_slip
+
+    path = plot_combined_slip(Path(out_root) / "combined-slip")
+    print(f"  ellipse (default), independent and paper forms with the friction ellipse -> {path}")
+
+
+def tyre_fit(out_root: Path) -> None:
+    """Tyre parameters identified from synthetic rig measurements (``tractor-sim fit``)."""
+    from sims.cli.fit import demo_fit
+
+    demo_fit(out_root)
+
+
 STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
+    Step("combined-slip", "combined slip: the friction-ellipse form", combined_slip_forms),
+    Step("fit", "tyre parameters from synthetic rig data, 30 % off at the start", tyre_fit),
     Step("runout", "the tractor at 40 km/h with 5 mm rear runout", tractor_runout),
     Step("sweep", "speed sweep for the critical velocity (runout)", runout_sweep),
     Step("video", "video of the tractor at the critical speed (runout)", demo_video),
