@@ -71,7 +71,8 @@ TL_SPIN_DOF = 11  # 4 columns
 TL_FIRST_WHEEL = 15
 TL_N_DOF = 16  # the tractor's dofs are root_dof .. root_dof + n_dof - 1
 TL_N_QPOS = 17
-N_TL = 18
+TL_FLOOR_ACCEL = 18  # the floor accelerometer under a suspended seat (the seat's if rigid)
+N_TL = 19
 
 # Per-wheel outputs of the last step.
 WO_FX = 0  # N, longitudinal force in the wheel ground frame
@@ -139,6 +140,10 @@ WHEEL_NAMES = ("fl", "fr", "rl", "rr")
 COLUMNS = BASE_COLUMNS + tuple(f"{q}_{w}" for w in WHEEL_NAMES for q, _ in WHEEL_QUANTITIES)
 N_BASE = len(BASE_COLUMNS)
 N_COLUMNS = len(COLUMNS)
+#: Recorded after :data:`COLUMNS` when a tractor of the model has a suspended seat: the cab
+#: floor's acceleration under the seat (m/s^2, chassis axes, gravity removed); ``seat_a*`` are
+#: then measured on the cushion. A rigid seat's floor columns repeat its seat columns.
+FLOOR_COLUMNS = ("floor_ax", "floor_ay", "floor_az")
 _WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
 
 #: Sanity limits: beyond them a run stops with an error naming time, wheel and quantity.
@@ -542,6 +547,11 @@ def record_row(
         r[11] = sensordata[acc] - gravity * xmat[chassis, 6]
         r[12] = sensordata[acc + 1] - gravity * xmat[chassis, 7]
         r[13] = sensordata[acc + 2] - gravity * xmat[chassis, 8]
+        if r.shape[0] > N_COLUMNS:  # the floor under a suspended seat
+            floor = lay[TL_FLOOR_ACCEL]
+            r[N_COLUMNS] = sensordata[floor] - gravity * xmat[chassis, 6]
+            r[N_COLUMNS + 1] = sensordata[floor + 1] - gravity * xmat[chassis, 7]
+            r[N_COLUMNS + 2] = sensordata[floor + 2] - gravity * xmat[chassis, 8]
         cmd = commands[i]
         r[14] = cmd[0]
         r[15] = cmd[1]

@@ -16,7 +16,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,22 +25,12 @@ from hohenheim.datafiles import read_toml, shipped_files
 from sims import terrain as terrain_mod
 from sims.driver import STEER_KINDS, DriverConfig
 from sims.errors import UserError
+from sims.schema import NUMBER, Key, check_value
 from sims.simulation import Simulation, TractorSetup
+from sims.tractor_config import SCHEMA as TRACTOR_SCHEMA
+from sims.tractor_config import TractorConfig, load_tractor
 
 
-@dataclass(frozen=True)
-class Key:
-    """One scenario key: its type, allowed range or choices, default and meaning."""
-
-    kind: type | tuple[type, ...]
-    default: Any
-    low: float | None = None
-    high: float | None = None
-    choices: tuple[str, ...] | None = None
-    meaning: str = ""
-
-
-NUMBER = (int, float)
 
 #: Section -> key -> spec ("" is the top level).
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -53,6 +43,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01),
         "footprint_samples": Key(int, 9, 1, 64, meaning="terrain samples along the footprint"),
         "record_every": Key(int, 1, 1, 1000, meaning="record every n-th step"),
+        "tractor": Key(str, "standard", meaning="shipped tractor name or TOML path"),
     },
     "tyres.front": {
         "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path"),
@@ -112,24 +103,20 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 
 
+#: The tractor's parts as sections ``tractor.<part>``: ``--set tractor.implement.mass_kg=1200``
+#: (or a ``[tractor.implement]`` table) overrides the tractor file's value; None keeps it.
+SCHEMA.update(
+    {
+        f"tractor.{part}": {key: replace(spec, default=None) for key, spec in keys.items()}
+        for part, keys in TRACTOR_SCHEMA.items()
+        if part
+    }
+)
+
+
 def _check(source: str, section: str, key: str, value: Any) -> Any:
-    spec = SCHEMA[section][key]
     where = f"{source}: {section + '.' if section else ''}{key}"
-    if spec.kind is bool:
-        if not isinstance(value, bool):
-            raise UserError(f"{where} = {value!r}: must be true or false")
-        return value
-    if isinstance(value, bool) or not isinstance(value, spec.kind):
-        kind = "a number" if spec.kind == NUMBER else spec.kind.__name__
-        raise UserError(f"{where} = {value!r}: must be {kind}")
-    if spec.choices is not None and value not in spec.choices:
-        raise UserError(f"{where} = {value!r}: allowed {', '.join(spec.choices)}")
-    if spec.low is not None and not (spec.low <= value <= spec.high):
-        raise UserError(
-            f"{where} = {value!r}: out of range; allowed {spec.low:g} to {spec.high:g}"
-            + (f" ({spec.meaning})" if spec.meaning else "")
-        )
-    return float(value) if spec.kind == NUMBER else value
+    return check_value(SCHEMA[section][key], where, value)
 
 
 def _flatten(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
@@ -361,9 +348,29 @@ class Scenario:
                 f" raise {fix}"
             )
 
+    def tractor(self) -> TractorConfig:
+        """The tractor configuration: the ``tractor`` file with the ``tractor.<part>`` keys
+        given in the scenario or by ``--set`` applied."""
+        changes = {
+            section.split(".", 1)[1]: {k: v for k, v in keys.items() if v is not None}
+            for section, keys in self.values.items()
+            if section.startswith("tractor.")
+        }
+        name = self.values[""]["tractor"]
+        path = Path(name)
+        if path.suffix == ".toml" and not path.is_absolute() and not path.exists():
+            path = Path(self.source).parent / path  # relative to the scenario file
+            name = str(path) if path.exists() else name
+        try:
+            return load_tractor(name, {k: v for k, v in changes.items() if v})
+        except UserError as err:
+            raise UserError(f"{self.source}: tractor: {err}") from None
+
     def setup(self) -> TractorSetup:
         """The tractor of this scenario."""
-        return TractorSetup(self.tyres(), self.driver(), initial_speed=self.speed)
+        return TractorSetup(
+            self.tyres(), self.driver(), initial_speed=self.speed, tractor=self.tractor()
+        )
 
     def build(self, copies: int = 1, compiled: bool = True) -> Simulation:
         """The simulation: ``copies`` identical tractors in one model (each its own lane)."""

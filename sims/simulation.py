@@ -27,6 +27,7 @@ from sims import mjc
 from sims.driver import DriverConfig, pack_driver
 from sims.errors import UserError
 from sims.terrain import Terrain, flat
+from sims.tractor_config import STANDARD, TractorConfig
 from sims.vehicle_model import (
     IS_FRONT,
     WHEELS,
@@ -59,20 +60,24 @@ class RunInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class TractorSetup:
-    """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI)."""
+    """One tractor: its four tyres (fl, fr, rl, rr), driver, initial state (SI) and
+    configuration (ballast, implement, suspensions: :mod:`sims.tractor_config`)."""
 
     tyres: tuple[TyreParams, TyreParams, TyreParams, TyreParams]
     driver: DriverConfig = field(default_factory=DriverConfig)
     initial_speed: float = 0.0  # m/s, forward
     initial_x: float = 0.0  # m
     initial_yaw: float = 0.0  # rad
+    tractor: TractorConfig = STANDARD
 
     @classmethod
-    def standard(cls, speed: float = 0.0, **driver: object) -> TractorSetup:
-        """The standard tractor on its shipped tyres, holding ``speed`` (m/s)."""
+    def standard(
+        cls, speed: float = 0.0, tractor: TractorConfig = STANDARD, **driver: object
+    ) -> TractorSetup:
+        """The standard tractor (or ``tractor``) on its shipped tyres, holding ``speed`` (m/s)."""
         front, rear = load_tyre(FRONT_TYRE), load_tyre(REAR_TYRE)
         config = DriverConfig(speed_profile=((0.0, speed),), **driver)  # type: ignore[arg-type]
-        return cls((front, front, rear, rear), config, initial_speed=speed)
+        return cls((front, front, rear, rear), config, initial_speed=speed, tractor=tractor)
 
 
 @dataclass
@@ -115,10 +120,10 @@ class Recording:
         )
 
 
-def _concat(parts: list[np.ndarray], n_tractors: int) -> Recording:
+def _concat(parts: list[np.ndarray], n_tractors: int, columns: tuple[str, ...]) -> Recording:
     if not parts:
-        return Recording(np.zeros((0, n_tractors, cp.N_COLUMNS)))
-    return Recording(np.concatenate(parts, axis=0))
+        return Recording(np.zeros((0, n_tractors, len(columns))), columns)
+    return Recording(np.concatenate(parts, axis=0), columns)
 
 
 class Simulation:
@@ -143,7 +148,15 @@ class Simulation:
         self.n_wheels = 4 * self.n_tractors
         self.footprint_samples = int(footprint_samples)
         nuser = self.n_wheels * cp.WHEEL_STATES + self.n_tractors * cp.DRIVER_STATES
-        self.model = build_model(self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser)
+        configs = [s.tractor for s in self.setups]
+        self.model = build_model(
+            self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser, tractors=configs
+        )
+        #: Recorded columns: :data:`sims.coupling.COLUMNS`, and the floor under the seat when a
+        #: tractor has a suspended seat (:data:`sims.coupling.FLOOR_COLUMNS`).
+        self.columns = cp.COLUMNS
+        if any(c.suspended_seat for c in configs):
+            self.columns = cp.COLUMNS + cp.FLOOR_COLUMNS
         # MuJoCo would silently reset the data on a non-finite or huge qpos, qvel or qacc (and
         # the run would go on from the model's initial pose); the coupling's check reports it.
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
@@ -186,6 +199,9 @@ class Simulation:
             lay[cp.TL_ROOT_DOF] = idx.root_dofadr
             lay[cp.TL_SEAT_ACCEL] = idx.seat_accel_adr
             lay[cp.TL_SEAT_GYRO] = idx.seat_gyro_adr
+            lay[cp.TL_FLOOR_ACCEL] = (
+                idx.floor_accel_adr if idx.floor_accel_adr >= 0 else idx.seat_accel_adr
+            )
             lay[cp.TL_STEER_ACT : cp.TL_STEER_ACT + 2] = idx.steer_act_ids
             lay[cp.TL_DRIVE_ACT : cp.TL_DRIVE_ACT + 4] = idx.drive_act_ids
             lay[cp.TL_SPIN_DOF : cp.TL_SPIN_DOF + 4] = idx.spin_dofadr
@@ -413,7 +429,7 @@ class Simulation:
 
     def step(self, n_steps: int = 1) -> None:
         """Advance ``n_steps`` physics steps without recording."""
-        done, _ = self._advance(n_steps, np.zeros((0, self.n_tractors, cp.N_COLUMNS)), 1 << 62, 0)
+        done, _ = self._advance(n_steps, np.zeros((0, self.n_tractors, len(self.columns))), 1 << 62, 0)
         message = self._failure()
         if message:
             raise SimulationError(message)
@@ -434,18 +450,18 @@ class Simulation:
         try:
             while done_total < n_total:
                 n = min(per_chunk, n_total - done_total)
-                buffer = np.zeros((n // record_every + 2, self.n_tractors, cp.N_COLUMNS))
+                buffer = np.zeros((n // record_every + 2, self.n_tractors, len(self.columns)))
                 done, rows = self._advance(n, buffer, record_every, done_total)
                 parts.append(buffer[:rows].copy())
                 done_total += done
                 message = self._failure()
                 if message:
-                    raise SimulationError(message, _concat(parts, self.n_tractors))
+                    raise SimulationError(message, _concat(parts, self.n_tractors, self.columns))
                 if progress is not None:
                     progress(done_total * self.dt, n_total * self.dt)
         except KeyboardInterrupt:
-            raise RunInterrupted(_concat(parts, self.n_tractors)) from None
-        return _concat(parts, self.n_tractors)
+            raise RunInterrupted(_concat(parts, self.n_tractors, self.columns)) from None
+        return _concat(parts, self.n_tractors, self.columns)
 
     # ------------------------------------------------------------- read-outs
     @property

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import mujoco
@@ -19,6 +20,8 @@ import numpy as np
 import numpy.typing as npt
 
 from models import model_dir
+from sims.tractor_config import STANDARD, TractorConfig
+from sims.tractor_parts import SPRING_JOINTS, add_parts
 
 __all__ = [
     "TRACTOR_XML",
@@ -78,6 +81,7 @@ def build_model(
     with_wheel_contacts: bool = False,
     timestep: float = 0.002,
     nuserdata: int = 0,
+    tractors: Sequence[TractorConfig] | None = None,
 ) -> mujoco.MjModel:
     """Compile the scene with ``n_tractors`` tractors.
 
@@ -88,20 +92,29 @@ def build_model(
     ``timestep`` [s]; the integrator is Euler (as in scene.xml). ``nuserdata`` sizes
     ``MjData.userdata``, where the coupling keeps the tyre and driver states. ``spacing_m`` may
     be 0: tractors never touch (no contacts), and identical world coordinates make a tractor's
-    numbers independent of its place in a batch.
+    numbers independent of its place in a batch. ``tractors`` (one per tractor, default all
+    standard) adds each one's parts (:mod:`sims.tractor_parts`); their spring joints are
+    preloaded so that the as-built pose is their static equilibrium.
     """
     if n_tractors < 1:
         raise ValueError("n_tractors must be >= 1")
     if timestep <= 0.0:
         raise ValueError("timestep must be > 0")
+    configs = list(tractors) if tractors is not None else [STANDARD] * n_tractors
+    if len(configs) != n_tractors:
+        raise ValueError(f"{len(configs)} tractor configurations for {n_tractors} tractors")
     if n_tractors == 1:
         spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+        if not configs[0].is_standard:
+            add_parts(spec, configs[0])
     else:
         if spacing_m < 0.0:
             raise ValueError("spacing_m must be >= 0")
         spec = _scene_spec_without_tractor()
         for i in range(n_tractors):
             child = mujoco.MjSpec.from_file(str(TRACTOR_XML))
+            if not configs[i].is_standard:
+                add_parts(child, configs[i])
             frame = spec.worldbody.add_frame(pos=[0.0, i * spacing_m, 0.0])
             spec.attach(child, frame=frame, prefix=tractor_prefix(i, n_tractors))
     spec.option.timestep = timestep
@@ -112,7 +125,32 @@ def build_model(
             if geom.name == _FLOOR or _TYRE_RE.search(geom.name):
                 geom.contype = 1
                 geom.conaffinity = 1
-    return spec.compile()
+    model = spec.compile()
+    for i, config in enumerate(configs):
+        if not config.is_standard:
+            _preload_springs(model, tractor_index(model, i, n_tractors))
+    return model
+
+
+def _preload_springs(model: mujoco.MjModel, index: TractorIndex) -> None:
+    """Set ``qpos_spring`` of the tractor's spring joints so that each carries its static load
+    at ``qpos = qpos0`` (the as-built pose, level): joints that carry only their own subtree
+    (seat, hitch) balance their gravity bias force; the front suspension carries the front
+    axle load (beam statics, :func:`static_axle_loads`) less the unsprung weight below it."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    front_load = static_axle_loads(model, index, data).front
+    for name, kind in SPRING_JOINTS.items():
+        try:
+            joint = model.joint(index.prefix + name)
+        except KeyError:
+            continue
+        dof, adr = int(joint.dofadr[0]), int(joint.qposadr[0])
+        stiffness = float(model.jnt_stiffness[joint.id])
+        force = float(data.qfrc_bias[dof])  # the gravity force the spring must hold
+        if kind == "front axle":
+            force -= front_load  # the front tyres' reaction pushes the axle up
+        model.qpos_spring[adr] = model.qpos0[adr] + force / stiffness
 
 
 def count_tractors(model: mujoco.MjModel) -> int:
@@ -156,6 +194,7 @@ class TractorIndex:
     seat_accel_adr: int  # accelerometer [m/s^2], includes gravity (+9.81 z at rest)
     seat_gyro_adr: int  # gyro [rad/s]
     cog_site: int
+    floor_accel_adr: int = -1  # accelerometer on the floor under a suspended seat, else -1
 
 
 def _ids(model: mujoco.MjModel, kind: str, names: list[str]) -> IntArray:
@@ -196,7 +235,16 @@ def tractor_index(model: mujoco.MjModel, i: int = 0, n: int = 1) -> TractorIndex
         seat_accel_adr=int(model.sensor(f"{p}seat_accel").adr[0]),
         seat_gyro_adr=int(model.sensor(f"{p}seat_gyro").adr[0]),
         cog_site=model.site(f"{p}cog").id,
+        floor_accel_adr=_sensor_adr(model, f"{p}floor_accel"),
     )
+
+
+def _sensor_adr(model: mujoco.MjModel, name: str) -> int:
+    """``sensordata`` address of sensor ``name``, -1 if the model has none of that name."""
+    try:
+        return int(model.sensor(name).adr[0])
+    except KeyError:
+        return -1
 
 
 def tractor_indices(model: mujoco.MjModel, n: int | None = None) -> list[TractorIndex]:

@@ -1,0 +1,46 @@
+"""Keys of the project's data files (scenarios, tractors): type, range, default, meaning.
+
+One checker for every file, so every bad value is reported the same way: a one-line
+:class:`~sims.errors.UserError` naming the file, the key and the allowed range or choices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from sims.errors import UserError
+
+NUMBER = (int, float)
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key: its type, allowed range or choices, default and meaning."""
+
+    kind: type | tuple[type, ...]
+    default: Any
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    meaning: str = ""
+
+
+def check_value(spec: Key, where: str, value: Any) -> Any:
+    """``value`` checked against ``spec`` (numbers returned as float); ``where`` names the file
+    and key in the error."""
+    if spec.kind is bool:
+        if not isinstance(value, bool):
+            raise UserError(f"{where} = {value!r}: must be true or false")
+        return value
+    if isinstance(value, bool) or not isinstance(value, spec.kind):
+        kind = "a number" if spec.kind == NUMBER else spec.kind.__name__
+        raise UserError(f"{where} = {value!r}: must be {kind}")
+    if spec.choices is not None and value not in spec.choices:
+        raise UserError(f"{where} = {value!r}: allowed {', '.join(spec.choices)}")
+    if spec.low is not None and not (spec.low <= value <= spec.high):
+        raise UserError(
+            f"{where} = {value!r}: out of range; allowed {spec.low:g} to {spec.high:g}"
+            + (f" ({spec.meaning})" if spec.meaning else "")
+        )
+    return float(value) if spec.kind == NUMBER else value

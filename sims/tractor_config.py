@@ -1,0 +1,305 @@
+"""Tractor descriptions: the standard tractor of ``models/tractor.xml`` plus optional parts.
+
+A tractor file (TOML, shipped in ``models/tractors/`` or given by path) names the parts it
+carries; :func:`sims.vehicle_model.build_model` composes the MJCF from it. Keys carry their
+units in their names (``_kg``, ``_m``, ``_kgm2``, ``_n_per_m``, ``_ns_per_m``, ``_nm_per_rad``,
+``_nms_per_rad``, ``_nm``); positions are in the chassis frame of the as-built pose (origin on
+the ground below the rear axle centre, x forward, z up), distances behind the rear axle are
+positive backwards. Every key is optional; a missing key keeps the standard tractor's value
+(:data:`SCHEMA` defaults), so ``standard`` is the tractor of ``tractor.xml`` with no part.
+
+Parts:
+
+* ``[ballast]``: front weights (mass, COM position) and wheel weights per axle (split equally
+  between the two wheels, on the hub centre).
+* ``[implement]``: a mounted implement on the three-point hitch (mass, COM behind the rear
+  axle and height, pitch/roll/yaw inertia about its COM); ``[hitch]``: the lower link pivot,
+  rigid or with lift-arm compliance (a pitch hinge with stiffness and damping), and optionally
+  ride control (the hitch actuator as velocity feedback on the implement's pitch rate relative
+  to the chassis, with a gain and a torque limit).
+* ``[front_suspension]``: none (the standard rigid pendulum axle) or a spring-damper with
+  travel and end stops between chassis and front axle, in series with the front tyres.
+* ``[seat]``: rigid (the seat sensor on the chassis) or suspended (driver-and-seat mass on a
+  spring-damper with travel and end stops; the seat sensor then sits on the cushion and a
+  floor sensor on the chassis under it).
+
+Units inside: SI (kg, m, kg m^2, N/m, N s/m, N m/rad, N m s/rad, N m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from hohenheim.datafiles import read_toml, shipped_files
+from sims.errors import UserError
+from sims.schema import NUMBER, Key, check_value
+
+#: Part -> key -> spec ("" is the top level). Defaults are the standard tractor (no parts).
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key(str, "standard"),
+        "description": Key(str, "the standard tractor of models/tractor.xml"),
+    },
+    "ballast": {
+        "front_mass_kg": Key(NUMBER, 0.0, 0.0, 3000.0, meaning="front weights, 0: none"),
+        "front_x_m": Key(NUMBER, 4.0, 2.8, 6.0, meaning="COM ahead of the rear axle"),
+        "front_z_m": Key(NUMBER, 0.8, 0.2, 2.0, meaning="COM height as built"),
+        "front_wheel_mass_kg": Key(NUMBER, 0.0, 0.0, 1000.0, meaning="per axle, both wheels"),
+        "rear_wheel_mass_kg": Key(NUMBER, 0.0, 0.0, 2000.0, meaning="per axle, both wheels"),
+    },
+    "implement": {
+        "mass_kg": Key(NUMBER, 0.0, 0.0, 5000.0, meaning="mounted implement, 0: none"),
+        "com_behind_rear_axle_m": Key(NUMBER, 1.6, 0.3, 5.0),
+        "com_height_m": Key(NUMBER, 0.9, 0.1, 3.0, meaning="as built"),
+        "pitch_inertia_kgm2": Key(NUMBER, 700.0, 1.0, 50000.0, meaning="about its COM"),
+        "roll_inertia_kgm2": Key(NUMBER, 300.0, 1.0, 50000.0, meaning="about its COM"),
+        "yaw_inertia_kgm2": Key(NUMBER, 850.0, 1.0, 50000.0, meaning="about its COM"),
+    },
+    "hitch": {
+        "pivot_behind_rear_axle_m": Key(NUMBER, 1.0, 0.2, 3.0, meaning="lower link points"),
+        "pivot_height_m": Key(NUMBER, 0.6, 0.1, 2.0, meaning="as built"),
+        "compliance": Key(str, "rigid", choices=("rigid", "lift_arm")),
+        "stiffness_nm_per_rad": Key(NUMBER, 5e5, 1e3, 1e9, meaning="lift-arm pitch stiffness"),
+        "damping_nms_per_rad": Key(NUMBER, 2e3, 0.0, 1e7),
+        "ride_control": Key(bool, False),
+        "ride_control_gain_nms_per_rad": Key(NUMBER, 4e4, 0.0, 1e6),
+        "ride_control_limit_nm": Key(NUMBER, 2e4, 0.0, 1e6, meaning="hitch actuator torque"),
+    },
+    "front_suspension": {
+        "type": Key(str, "none", choices=("none", "spring_damper")),
+        "stiffness_n_per_m": Key(NUMBER, 2.9e5, 1e4, 1e8, meaning="whole axle"),
+        "damping_ns_per_m": Key(NUMBER, 1.5e4, 0.0, 1e6),
+        "travel_m": Key(NUMBER, 0.05, 0.005, 0.3, meaning="each way from the static position"),
+    },
+    "seat": {
+        "type": Key(str, "rigid", choices=("rigid", "suspended")),
+        "mass_kg": Key(NUMBER, 100.0, 10.0, 300.0, meaning="driver and seat, sprung"),
+        "stiffness_n_per_m": Key(NUMBER, 8.9e3, 100.0, 1e7),
+        "damping_ns_per_m": Key(NUMBER, 470.0, 0.0, 1e5),
+        "travel_m": Key(NUMBER, 0.05, 0.005, 0.3, meaning="each way from the static position"),
+    },
+}
+PARTS = tuple(s for s in SCHEMA if s)
+
+
+def _default(section: str, key: str) -> Any:
+    return SCHEMA[section][key].default
+
+
+@dataclass(frozen=True)
+class Ballast:
+    """Front weights and wheel weights (kg, m)."""
+
+    front_mass: float = _default("ballast", "front_mass_kg")
+    front_x: float = _default("ballast", "front_x_m")
+    front_z: float = _default("ballast", "front_z_m")
+    front_wheel_mass: float = _default("ballast", "front_wheel_mass_kg")  # per axle
+    rear_wheel_mass: float = _default("ballast", "rear_wheel_mass_kg")  # per axle
+
+
+@dataclass(frozen=True)
+class Implement:
+    """A mounted implement on the three-point hitch (kg, m behind the rear axle, kg m^2)."""
+
+    mass: float = _default("implement", "mass_kg")
+    com_behind: float = _default("implement", "com_behind_rear_axle_m")
+    com_height: float = _default("implement", "com_height_m")
+    pitch_inertia: float = _default("implement", "pitch_inertia_kgm2")
+    roll_inertia: float = _default("implement", "roll_inertia_kgm2")
+    yaw_inertia: float = _default("implement", "yaw_inertia_kgm2")
+
+
+@dataclass(frozen=True)
+class Hitch:
+    """The three-point hitch: pivot (m), lift-arm compliance, ride control (N m, rad, s)."""
+
+    pivot_behind: float = _default("hitch", "pivot_behind_rear_axle_m")
+    pivot_height: float = _default("hitch", "pivot_height_m")
+    compliance: str = _default("hitch", "compliance")
+    stiffness: float = _default("hitch", "stiffness_nm_per_rad")
+    damping: float = _default("hitch", "damping_nms_per_rad")
+    ride_control: bool = _default("hitch", "ride_control")
+    ride_control_gain: float = _default("hitch", "ride_control_gain_nms_per_rad")
+    ride_control_limit: float = _default("hitch", "ride_control_limit_nm")
+
+
+@dataclass(frozen=True)
+class FrontSuspension:
+    """Front axle suspension: ``type`` none or spring_damper (N/m, N s/m, m)."""
+
+    type: str = _default("front_suspension", "type")
+    stiffness: float = _default("front_suspension", "stiffness_n_per_m")
+    damping: float = _default("front_suspension", "damping_ns_per_m")
+    travel: float = _default("front_suspension", "travel_m")
+
+
+@dataclass(frozen=True)
+class Seat:
+    """The driver's seat: ``type`` rigid or suspended (kg, N/m, N s/m, m)."""
+
+    type: str = _default("seat", "type")
+    mass: float = _default("seat", "mass_kg")
+    stiffness: float = _default("seat", "stiffness_n_per_m")
+    damping: float = _default("seat", "damping_ns_per_m")
+    travel: float = _default("seat", "travel_m")
+
+
+#: File key -> dataclass field of each part (the same order as :data:`SCHEMA`).
+_FIELDS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "ballast": (Ballast, tuple(f.name for f in fields(Ballast))),
+    "implement": (Implement, tuple(f.name for f in fields(Implement))),
+    "hitch": (Hitch, tuple(f.name for f in fields(Hitch))),
+    "front_suspension": (FrontSuspension, tuple(f.name for f in fields(FrontSuspension))),
+    "seat": (Seat, tuple(f.name for f in fields(Seat))),
+}
+
+
+@dataclass(frozen=True)
+class TractorConfig:
+    """A tractor: the standard vehicle and its optional parts (SI)."""
+
+    name: str = "standard"
+    description: str = ""
+    ballast: Ballast = field(default_factory=Ballast)
+    implement: Implement = field(default_factory=Implement)
+    hitch: Hitch = field(default_factory=Hitch)
+    front_suspension: FrontSuspension = field(default_factory=FrontSuspension)
+    seat: Seat = field(default_factory=Seat)
+    source: str = ""
+
+    @property
+    def has_front_weights(self) -> bool:
+        return self.ballast.front_mass > 0.0
+
+    @property
+    def has_wheel_weights(self) -> bool:
+        return self.ballast.front_wheel_mass > 0.0 or self.ballast.rear_wheel_mass > 0.0
+
+    @property
+    def has_implement(self) -> bool:
+        return self.implement.mass > 0.0
+
+    @property
+    def compliant_hitch(self) -> bool:
+        """The implement pitches on the lift-arm compliance (a hinge ``hitch_pitch``)."""
+        return self.has_implement and self.hitch.compliance == "lift_arm"
+
+    @property
+    def ride_control(self) -> bool:
+        return self.compliant_hitch and self.hitch.ride_control
+
+    @property
+    def suspended_front_axle(self) -> bool:
+        return self.front_suspension.type == "spring_damper"
+
+    @property
+    def suspended_seat(self) -> bool:
+        return self.seat.type == "suspended"
+
+    @property
+    def is_standard(self) -> bool:
+        """No part added: the MJCF is ``tractor.xml`` unchanged."""
+        return not (
+            self.has_front_weights
+            or self.has_wheel_weights
+            or self.has_implement
+            or self.suspended_front_axle
+            or self.suspended_seat
+        )
+
+    def signature(self) -> str:
+        """What makes two tractors the same model (everything but name, description, source)."""
+        parts = {p: getattr(self, p) for p in PARTS}
+        return repr(sorted(parts.items()))
+
+
+STANDARD = TractorConfig(description=SCHEMA[""]["description"].default)
+
+
+def check_section(source: str, section: str, values: dict[str, Any]) -> dict[str, Any]:
+    """The values of one part checked against :data:`SCHEMA` (unknown keys are errors)."""
+    keys = SCHEMA[section]
+    unknown = set(values) - set(keys)
+    if unknown:
+        where = f"[{section}]" if section else "top level"
+        raise UserError(
+            f"{source}: {where}: unknown key(s) {', '.join(sorted(unknown))}; allowed: "
+            + ", ".join(keys)
+        )
+    prefix = f"{section}." if section else ""
+    return {k: check_value(keys[k], f"{source}: {prefix}{k}", v) for k, v in values.items()}
+
+
+def tractor_from_dict(
+    data: dict[str, Any], source: str = "<dict>", overrides: dict[str, dict[str, Any]] | None = None
+) -> TractorConfig:
+    """A validated :class:`TractorConfig` from parsed TOML; ``overrides[part][key]`` (file
+    units, checked) replace the file's values."""
+    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    unknown = set(tables) - set(PARTS)
+    if unknown:
+        raise UserError(
+            f"{source}: unknown part(s) [{'], ['.join(sorted(unknown))}]; allowed: "
+            + ", ".join(f"[{p}]" for p in PARTS)
+        )
+    top = check_section(source, "", top)
+    values = {p: check_section(source, p, tables.get(p, {})) for p in PARTS}
+    for part, changes in (overrides or {}).items():
+        if part not in SCHEMA or not part:
+            raise UserError(f"{source}: unknown tractor part {part!r}")
+        values[part].update(check_section(f"{source} (override)", part, changes))
+    parts = {}
+    for part, (cls, names) in _FIELDS.items():
+        keys = list(SCHEMA[part])
+        given = values[part]
+        parts[part] = cls(
+            **{
+                name: given.get(key, SCHEMA[part][key].default)
+                for key, name in zip(keys, names, strict=True)
+            }
+        )
+    config = TractorConfig(
+        name=top.get("name", Path(source).stem),
+        description=top.get("description", ""),
+        source=source,
+        **parts,
+    )
+    _check_consistent(config)
+    return config
+
+
+def _check_consistent(config: TractorConfig) -> None:
+    where = config.source or config.name
+    if config.hitch.ride_control and config.has_implement and not config.compliant_hitch:
+        raise UserError(
+            f"{where}: hitch.ride_control needs hitch.compliance = \"lift_arm\" (a rigid hitch "
+            "has no implement pitch to damp)"
+        )
+    imp, hitch = config.implement, config.hitch
+    if config.has_implement and imp.com_behind < hitch.pivot_behind:
+        raise UserError(
+            f"{where}: implement.com_behind_rear_axle_m = {imp.com_behind:g}: must be at least "
+            f"hitch.pivot_behind_rear_axle_m = {hitch.pivot_behind:g} (the COM behind the pivot)"
+        )
+    for label, a, b, c in (("implement", imp.roll_inertia, imp.pitch_inertia, imp.yaw_inertia),):
+        if config.has_implement and not (a + b >= c and b + c >= a and a + c >= b):
+            raise UserError(
+                f"{where}: {label} inertias roll {a:g}, pitch {b:g}, yaw {c:g} kg m^2: each must "
+                "be at most the sum of the other two"
+            )
+
+
+def shipped_tractors() -> list[str]:
+    """Names of the tractors shipped in ``models/tractors``."""
+    return shipped_files("models", "tractors")
+
+
+def load_tractor(
+    name_or_path: str | Path, overrides: dict[str, dict[str, Any]] | None = None
+) -> TractorConfig:
+    """A shipped tractor by name (``plough``) or a tractor TOML file by path."""
+    data, source = read_toml(name_or_path, "models", "tractors", "tractor", UserError)
+    return tractor_from_dict(data, source, overrides)
