@@ -30,8 +30,6 @@ from sims.simulation import Simulation, TractorSetup
 from sims.tractor_config import SCHEMA as TRACTOR_SCHEMA
 from sims.tractor_config import TractorConfig, load_tractor
 
-
-
 #: Section -> key -> spec ("" is the top level).
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {

@@ -429,7 +429,9 @@ class Simulation:
 
     def step(self, n_steps: int = 1) -> None:
         """Advance ``n_steps`` physics steps without recording."""
-        done, _ = self._advance(n_steps, np.zeros((0, self.n_tractors, len(self.columns))), 1 << 62, 0)
+        done, _ = self._advance(
+            n_steps, np.zeros((0, self.n_tractors, len(self.columns))), 1 << 62, 0
+        )
         message = self._failure()
         if message:
             raise SimulationError(message)

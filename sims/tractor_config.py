@@ -275,7 +275,7 @@ def _check_consistent(config: TractorConfig) -> None:
     where = config.source or config.name
     if config.hitch.ride_control and config.has_implement and not config.compliant_hitch:
         raise UserError(
-            f"{where}: hitch.ride_control needs hitch.compliance = \"lift_arm\" (a rigid hitch "
+            f'{where}: hitch.ride_control needs hitch.compliance = "lift_arm" (a rigid hitch '
             "has no implement pitch to damp)"
         )
     imp, hitch = config.implement, config.hitch

@@ -4,13 +4,14 @@
 included, names unprefixed) as :class:`~sims.tractor_config.TractorConfig` asks. Every added
 element is named:
 
-| part | bodies | joints | sites, sensors, actuators |
-|---|---|---|---|
-| front weights | ``front_weights`` | | |
-| wheel weights | ``wheel_weight_{fl,fr,rl,rr}`` (children of the wheels) | | |
-| implement | ``implement`` (body frame at the hitch pivot) | ``hitch_pitch`` (lift arm) | actuator ``hitch_ride_control`` |
-| front suspension | | ``front_suspension`` (slide z, in ``front_axle``, before the roll hinge) | |
-| suspended seat | ``seat_suspension`` | ``seat_travel`` (slide z) | site ``seat`` moves onto the cushion; site ``seat_floor``, sensor ``floor_accel`` |
+* front weights: body ``front_weights``;
+* wheel weights: bodies ``wheel_weight_{fl,fr,rl,rr}`` (children of the wheels);
+* implement: body ``implement`` (its frame at the hitch pivot), with the lift-arm compliance
+  the hinge ``hitch_pitch`` and with ride control the actuator ``hitch_ride_control``;
+* front suspension: the slide ``front_suspension`` (z, in ``front_axle``, before the roll hinge);
+* suspended seat: body ``seat_suspension`` on the slide ``seat_travel``; the site ``seat`` (and
+  with it the sensors ``seat_accel``, ``seat_gyro``) moves onto the cushion; the site
+  ``seat_floor`` with the sensor ``floor_accel`` stays on the chassis under it.
 
 No part touches the standard elements' order: added bodies come after the existing children of
 their parent, so the dofs of a tractor stay contiguous. Spring joints are built with
@@ -241,4 +242,3 @@ def _seat(chassis: mujoco.MjsBody, spec: mujoco.MjSpec, config: TractorConfig) -
 #: :func:`sims.vehicle_model.build_model`): "bias" joints carry only their own subtree's
 #: weight, "front axle" carries the front axle load less the unsprung weight.
 SPRING_JOINTS = {"seat_travel": "bias", "hitch_pitch": "bias", "front_suspension": "front axle"}
-

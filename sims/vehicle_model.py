@@ -11,8 +11,8 @@ Units: SI (m, kg, s, N, N m, rad in the compiled model).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import mujoco

@@ -51,6 +51,9 @@ GROUPS = (
     "roll",
     "front axle roll",
     "steering",
+    "front suspension",
+    "seat",
+    "implement pitch",
     "lateral/yaw",
     "surge",
     "wheel spin",
@@ -165,23 +168,83 @@ class Modes:
 
 
 # --------------------------------------------------------------------- coordinates
-def _coordinate_layout(sim: Simulation) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray]:
+#: Shape group and scale kind of the hinge and slide joints of a tractor (names unprefixed).
+JOINT_GROUPS = {
+    "front_axle_roll": ("front axle roll", "half_track"),
+    "steer_fl": ("steering", "radius_front"),
+    "steer_fr": ("steering", "radius_front"),
+    "front_suspension": ("front suspension", "one"),
+    "seat_travel": ("seat", "one"),
+    "hitch_pitch": ("implement pitch", "implement_lever"),
+}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The coordinates of tractor 0 (:data:`COORDINATES` in the module doc), by name.
+
+    ``joints`` are the tractor's hinge and slide joints other than the wheel spins (name,
+    qpos address, dof address), in model order; ``index[name]`` is a coordinate's position."""
+
+    names: tuple[str, ...]
+    groups: tuple[str, ...]
+    scales: np.ndarray
+    joints: tuple[tuple[str, int, int], ...]
+    index: dict[str, int]
+    velocities: frozenset[str]
+
+    def __getitem__(self, name: str) -> int:
+        return self.index[name]
+
+
+def _tractor_joints(sim: Simulation) -> list[tuple[str, int, int]]:
+    m, idx = sim.model, sim.indices[0]
+    spin = set(int(j) for j in idx.spin_jnt_ids)
+    out = []
+    for j in range(m.njnt):
+        if m.body_rootid[m.jnt_bodyid[j]] != idx.chassis_body or j == idx.root_jnt or j in spin:
+            continue
+        name = m.joint(j).name[len(idx.prefix) :]
+        out.append((name, int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])))
+    return out
+
+
+def _implement_lever(sim: Simulation) -> float:
+    """Distance (m) of the implement's COM from its hitch pivot (0 without an implement)."""
+    try:
+        body = sim.model.body(sim.indices[0].prefix + "implement").id
+    except KeyError:
+        return 0.0
+    return float(np.linalg.norm(sim.model.body_ipos[body]))
+
+
+def coordinate_layout(sim: Simulation) -> Layout:
+    """The named coordinates of tractor 0 of ``sim``, their shape groups and scales."""
     half_base = 0.5 * sim.wheelbase()
     half_track = 0.5 * sim.track()
     radii = [t.geometry.rolling_radius for t in sim.setups[0].tyres]
-    names: list[str] = ["z", "roll", "pitch", "front_axle_roll", "steer_fl", "steer_fr"]
-    groups = ["bounce", "roll", "pitch", "front axle roll", "steering", "steering"]
-    scales = [1.0, half_track, half_base, half_track, radii[0], radii[1]]
-    names += ["u", "v", "w", "omega_x", "omega_y", "omega_z"]
+    kinds = {
+        "half_track": half_track,
+        "radius_front": radii[0],
+        "one": 1.0,
+        "implement_lever": max(_implement_lever(sim), 0.1),
+    }
+    joints = _tractor_joints(sim)
+    joint_groups = [JOINT_GROUPS.get(name, ("steering", "one")) for name, _, _ in joints]
+    names: list[str] = ["z", "roll", "pitch", *(name for name, _, _ in joints)]
+    groups = ["bounce", "roll", "pitch", *(g for g, _ in joint_groups)]
+    scales = [1.0, half_track, half_base, *(kinds[k] for _, k in joint_groups)]
+    velocities = ["u", "v", "w", "omega_x", "omega_y", "omega_z"]
+    velocities += [f"{name}_rate" for name, _, _ in joints]
     groups += ["surge", "lateral/yaw", "bounce", "roll", "pitch", "lateral/yaw"]
+    groups += [g for g, _ in joint_groups]
     scales += [1.0, 1.0, 1.0, half_track, half_base, half_base]
-    names += ["front_axle_roll_rate", "steer_fl_rate", "steer_fr_rate"]
-    groups += ["front axle roll", "steering", "steering"]
-    scales += [half_track, radii[0], radii[1]]
+    scales += [kinds[k] for _, k in joint_groups]
     for j, w in enumerate(cp.WHEEL_NAMES):
-        names.append(f"spin_rate_{w}")
+        velocities.append(f"spin_rate_{w}")
         groups.append("wheel spin")
         scales.append(radii[j])
+    names += velocities
     for w in cp.WHEEL_NAMES:
         names += [f"f_x_{w}", f"f_y_{w}"]
         groups += ["tyre longitudinal", "tyre lateral"]
@@ -189,21 +252,27 @@ def _coordinate_layout(sim: Simulation) -> tuple[tuple[str, ...], tuple[str, ...
     names.append("speed_integral")
     groups.append("speed controller")
     scales.append(1.0)
-    return tuple(names), tuple(groups), np.array(scales)
+    return Layout(
+        names=tuple(names),
+        groups=tuple(groups),
+        scales=np.array(scales),
+        joints=tuple(joints),
+        index={n: i for i, n in enumerate(names)},
+        velocities=frozenset(velocities),
+    )
 
 
-def _shape_map(scales: np.ndarray) -> np.ndarray:
+def _shape_map(layout: Layout) -> np.ndarray:
     """Coordinates -> classification amplitudes: scaled, with the front axle roll taken
     absolute (hinge + chassis roll) and the wheel spin as slip velocity ``r*omega - u``."""
+    scales = layout.scales
     T = np.diag(scales)
-    T[3, 1] = scales[3]  # absolute front axle roll angle
-    T[12, 9] = scales[12]  # and its rate
-    T[15:19, 6] = -1.0  # r*omega - u
+    i = layout.index
+    T[i["front_axle_roll"], i["roll"]] = scales[i["front_axle_roll"]]  # absolute roll angle
+    T[i["front_axle_roll_rate"], i["omega_x"]] = scales[i["front_axle_roll_rate"]]  # and rate
+    for w in cp.WHEEL_NAMES:
+        T[i[f"spin_rate_{w}"], i["u"]] = -1.0  # r*omega - u
     return T
-
-
-_N_POS = 6
-_N_VEL = 13
 
 
 def _euler(q: np.ndarray) -> tuple[float, float, float]:
@@ -215,15 +284,15 @@ def _euler(q: np.ndarray) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
-def _read(sim: Simulation) -> np.ndarray:
-    """The coordinates of the current state of tractor 0."""
+def _read(sim: Simulation, layout: Layout) -> np.ndarray:
+    """The coordinates of the current state of tractor 0, in ``layout`` order."""
     d, idx = sim.data, sim.indices[0]
     qa, da = idx.root_qposadr, idx.root_dofadr
     roll, pitch, yaw = _euler(d.qpos[qa + 3 : qa + 7])
     c, s = math.cos(yaw), math.sin(yaw)
     vx, vy, vz = d.qvel[da : da + 3]
-    hinges = [idx.front_axle_roll_qposadr, *idx.steer_qposadr]
-    hinge_dofs = [idx.front_axle_roll_dofadr, *idx.steer_dofadr]
+    hinges = [q for _, q, _ in layout.joints]
+    hinge_dofs = [v for _, _, v in layout.joints]
     z = [d.qpos[qa + 2], roll, pitch, *d.qpos[hinges]]
     z += [c * vx + s * vy, -s * vx + c * vy, vz, *d.qvel[da + 3 : da + 6]]
     z += [*d.qvel[hinge_dofs], *d.qvel[idx.spin_dofadr]]
@@ -231,24 +300,27 @@ def _read(sim: Simulation) -> np.ndarray:
     return np.array(z)
 
 
-def _write(sim: Simulation, z: np.ndarray) -> None:
+def _write(sim: Simulation, layout: Layout, z: np.ndarray) -> None:
     """Set the coordinates ``z`` of tractor 0, keeping x, y, yaw and the spin angles."""
     d, idx = sim.data, sim.indices[0]
+    i = layout.index
     qa, da = idx.root_qposadr, idx.root_dofadr
     _, _, yaw = _euler(d.qpos[qa + 3 : qa + 7])
-    d.qpos[qa + 2] = z[0]
+    d.qpos[qa + 2] = z[i["z"]]
     q = np.zeros(4)
-    mujoco.mju_euler2Quat(q, np.array([yaw, z[2], z[1]]), "zyx")
+    mujoco.mju_euler2Quat(q, np.array([yaw, z[i["pitch"]], z[i["roll"]]]), "zyx")
     d.qpos[qa + 3 : qa + 7] = q
-    d.qpos[[idx.front_axle_roll_qposadr, *idx.steer_qposadr]] = z[3:6]
+    for name, qadr, dof in layout.joints:
+        d.qpos[qadr] = z[i[name]]
+        d.qvel[dof] = z[i[f"{name}_rate"]]
     c, s = math.cos(yaw), math.sin(yaw)
-    u, v, w = z[6:9]
+    u, v, w = z[i["u"]], z[i["v"]], z[i["w"]]
     d.qvel[da : da + 3] = (c * u - s * v, s * u + c * v, w)
-    d.qvel[da + 3 : da + 6] = z[9:12]
-    d.qvel[[idx.front_axle_roll_dofadr, *idx.steer_dofadr]] = z[12:15]
-    d.qvel[idx.spin_dofadr] = z[15:19]
-    sim.tyre_state[:4, :2] = z[19:27].reshape(4, 2)
-    sim.driver_state[0, 0] = z[27]
+    d.qvel[da + 3 : da + 6] = z[[i["omega_x"], i["omega_y"], i["omega_z"]]]
+    d.qvel[idx.spin_dofadr] = z[[i[f"spin_rate_{w}"] for w in cp.WHEEL_NAMES]]
+    tyres = [i[f"f_{axis}_{w}"] for w in cp.WHEEL_NAMES for axis in ("x", "y")]
+    sim.tyre_state[:4, :2] = z[tyres].reshape(4, 2)
+    sim.driver_state[0, 0] = z[i["speed_integral"]]
 
 
 # --------------------------------------------------------------------- set-up and settling
@@ -266,7 +338,9 @@ def straight_run(setup: TractorSetup, speed: float) -> TractorSetup:
         brake_torque=0.0,
         parking_brake=False,
     )
-    return TractorSetup(tyres, driver, initial_speed=speed)  # type: ignore[arg-type]
+    return replace(
+        setup, tyres=tyres, driver=driver, initial_speed=speed, initial_x=0.0, initial_yaw=0.0
+    )  # type: ignore[arg-type]
 
 
 def _simulation(source: Simulation | Scenario, speed: float | None) -> tuple[Simulation, float]:
@@ -291,24 +365,27 @@ def settle(
     units) over 0.25 s, at least ``minimum`` and at most ``maximum`` seconds; returns the time."""
     chunk = max(1, int(round(0.25 / sim.dt)))
     sim.step(int(round(minimum / sim.dt)))
-    scales = _coordinate_layout(sim)[2]
-    before = _read(sim) * scales
+    layout = coordinate_layout(sim)
+    watched = np.array([n != "speed_integral" for n in layout.names])
+    before = _read(sim, layout) * layout.scales
     while sim.time < maximum:
         sim.step(chunk)
-        after = _read(sim) * scales
-        if np.max(np.abs(after - before)[:-1]) < tol:
+        after = _read(sim, layout) * layout.scales
+        if np.max(np.abs(after - before)[watched]) < tol:
             break
         before = after
     return sim.time
 
 
 # --------------------------------------------------------------------- linearisation
-def _step_map(sim: Simulation, nominal_state: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _step_map(
+    sim: Simulation, layout: Layout, nominal_state: np.ndarray, z: np.ndarray
+) -> np.ndarray:
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     mujoco.mj_setState(sim.model, sim.data, nominal_state, spec)
-    _write(sim, z)
+    _write(sim, layout, z)
     sim.step(1)
-    return _read(sim)
+    return _read(sim, layout)
 
 
 def linearise(
@@ -330,22 +407,25 @@ def linearise(
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     nominal_state = np.zeros(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, nominal_state, spec)
-    names, groups, scales = _coordinate_layout(sim)
-    z0 = _read(sim)
+    layout = coordinate_layout(sim)
+    names, groups, scales = layout.names, layout.groups, layout.scales
+    z0 = _read(sim, layout)
     n = len(z0)
     A = np.zeros((n, n))
     for j in range(n):
         h = eps / scales[j]
         dz = np.zeros(n)
         dz[j] = h
-        A[:, j] = _step_map(sim, nominal_state, z0 + dz) - _step_map(sim, nominal_state, z0 - dz)
+        A[:, j] = _step_map(sim, layout, nominal_state, z0 + dz) - _step_map(
+            sim, layout, nominal_state, z0 - dz
+        )
         A[:, j] /= 2.0 * h
     B: dict[str, np.ndarray] = {}
     for axle, wheels in (("front", [0, 1]), ("rear", [2, 3])):
         cols = []
         for sign in (1.0, -1.0):
             sim.params[wheels, tk.P_UNLOADED_RADIUS] += sign * eps
-            cols.append(_step_map(sim, nominal_state, z0))
+            cols.append(_step_map(sim, layout, nominal_state, z0))
             sim.params[wheels, tk.P_UNLOADED_RADIUS] -= sign * eps
         B[axle] = (cols[0] - cols[1]) / (2.0 * eps)
     mujoco.mj_setState(m, d, nominal_state, spec)
@@ -364,8 +444,8 @@ def linearise(
         coordinates=names,
         groups=groups,
         scales=scales,
-        shape_map=_shape_map(scales),
-        is_velocity=np.array([_N_POS <= i < _N_POS + _N_VEL for i in range(n)]),
+        shape_map=_shape_map(layout),
+        is_velocity=np.array([name in layout.velocities for name in names]),
         nominal=z0,
         rolling_radius=radii,
         wheelbase=sim.wheelbase(),
@@ -406,7 +486,8 @@ def _axle_response(model: LinearModel, axle: str, s: complex) -> float:
     n = model.A.shape[0]
     x = np.linalg.solve(np.exp(1j * omega * model.dt) * np.eye(n) - model.A, model.B[axle])
     lever = model.wheelbase if axle == "front" else 0.0  # the chassis origin is below the rear axle
-    return float(abs(x[0] - lever * x[2]))
+    z, pitch = model.coordinates.index("z"), model.coordinates.index("pitch")
+    return float(abs(x[z] - lever * x[pitch]))
 
 
 def modal_analysis(
@@ -436,6 +517,7 @@ def modal_analysis(
             best = max(candidates, key=lambda k: rows[k][2][mode])
             if rows[best][2][mode] >= 0.1:
                 labels[best] = mode
+    _split_bounce_pitch(labels, rows)
     names = _unique(labels)
     critical: dict[str, dict[str, float]] = {}
     excited: dict[str, str] = {}
@@ -466,6 +548,19 @@ def modal_analysis(
         eigenvalues=s_all,
         seconds=time.perf_counter() - start,
     )
+
+
+def _split_bounce_pitch(labels: list[str], rows: list[tuple]) -> None:
+    """Two coupled bounce-pitch modes both called bounce (or both pitch), as with an implement
+    far behind the rear axle: the one with the larger share of the missing motion relative to
+    the present one takes the missing name."""
+    for missing, present in (("pitch", "bounce"), ("bounce", "pitch")):
+        both = [k for k, n in enumerate(labels) if n == present]
+        if missing not in labels and len(both) >= 2:
+            share = {
+                k: rows[k][2].get(missing, 0.0) / max(rows[k][2][present], 1e-12) for k in both
+            }
+            labels[max(share, key=lambda k: share[k])] = missing
 
 
 def _unique(names: list[str]) -> list[str]:
