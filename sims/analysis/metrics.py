@@ -9,6 +9,10 @@ tractor over the analysis window ``t >= settle``:
 * ``{roll,pitch,yaw}_rate_rms``: r.m.s. of the body rates about their mean (rad/s);
 * ISO 2631-1 (:mod:`sims.analysis.comfort`) of the seat acceleration about its mean:
   ``awx_wd``, ``awy_wd``, ``awz_wk``, ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75);
+  the same of the cab floor under the seat (``floor_a*`` columns of a suspended seat; a rigid
+  seat's floor is the seat itself): ``floor_awz_wk`` (m/s^2) and the SEAT value of
+  ISO 10326-1, ``seat_value`` = ``awz_wk`` on the cushion over ``floor_awz_wk`` (1 for a rigid
+  seat; below 1 the seat isolates);
 * per wheel: dynamic load coefficient ``dlc`` (std of F_z over the static load), minimum and
   maximum load (N), lift-off fraction (share of samples with F_z <= 0).
 """
@@ -44,6 +48,8 @@ MEASURES = (
     "pitch_rate_rms",
     "roll_rate_rms",
     *COMFORT_MEASURES,
+    "floor_awz_wk",
+    "seat_value",
     *(f"dlc_{w}" for w in WHEELS),
     *(f"fz_min_{w}" for w in WHEELS),
     *(f"lift_off_{w}" for w in WHEELS),
@@ -88,7 +94,21 @@ def ride_measures(
         centred = {a: v - v.mean() for a, v in seat.items()}
         iso = comfort.seat_comfort(centred["ax"], centred["ay"], centred["az"], dt)
         out.update({f"iso2631.{k}": float(v) for k, v in iso.items()})
+        if "floor_az" in columns:
+            floor = {a: columns[f"floor_{a}"][window] for a in SEAT_AXES}
+            floor = {a: v - v.mean() for a, v in floor.items()}
+            floor_iso = comfort.seat_comfort(floor["ax"], floor["ay"], floor["az"], dt)
+        else:  # a rigid seat: the seat sensor is on the floor
+            floor_iso = iso
+        out.update({f"iso2631_floor.{k}": float(v) for k, v in floor_iso.items()})
+        out["seat_value"] = seat_value(iso["awz_wk"], floor_iso["awz_wk"])
     return out
+
+
+def seat_value(cushion_awz: float, floor_awz: float) -> float:
+    """SEAT value (ISO 10326-1): Wk-weighted r.m.s. on the cushion over that on the floor;
+    NaN when the floor does not move."""
+    return cushion_awz / floor_awz if floor_awz > 0.0 else math.nan
 
 
 def wheel_load_measures(
@@ -116,6 +136,8 @@ def point_metrics(
     out = {m: ride.get(m, ride.get(f"iso2631.{m}", math.nan)) for m in MEASURES[:8]}
     for m in COMFORT_MEASURES:
         out[m] = ride.get(f"iso2631.{m}", math.nan)
+    out["floor_awz_wk"] = ride.get("iso2631_floor.awz_wk", math.nan)
+    out["seat_value"] = ride.get("seat_value", math.nan)
     for w, load in wheel_load_measures(columns, window, static_loads).items():
         out[f"dlc_{w}"] = load["dynamic_load_coefficient"]
         out[f"fz_min_{w}"] = load["min_n"]
@@ -141,8 +163,10 @@ def run_summary(
     }
     ride = ride_measures(r, window, sample_interval(r["t"], sim.dt))
     iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}
-    out.update({k: v for k, v in ride.items() if not k.startswith("iso2631.")})
+    floor = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631_floor.")}
+    out.update({k: v for k, v in ride.items() if not k.startswith(("iso2631.", "iso2631_floor."))})
     if iso:
         out["iso2631"] = iso
+        out["iso2631_floor"] = floor
     out["wheel_loads"] = wheel_load_measures(r, window, static)
     return out

@@ -36,9 +36,16 @@ MAX_BATCH = 32
 
 
 def _batch_signature(scenario: Any) -> str:
-    """What points must share to run in one model: terrain and time settings."""
+    """What points must share to run in one model: terrain, time settings and the tractor's
+    configuration (its parts change the model)."""
     v = scenario.values
+    try:
+        tractor = scenario.tractor().signature()
+    except UserError:  # reported when the point runs
+        tractor = json.dumps({k: v[k] for k in v if k.startswith("tractor.")}, default=str)
+        tractor += str(v[""]["tractor"])
     shared = {
+        "tractor": tractor,
         "terrain": v["terrain"],
         "timestep_s": v[""]["timestep_s"],
         "duration_s": v[""]["duration_s"],
@@ -72,7 +79,9 @@ def run_points(
     ground = None
     if scenarios:
         if len({_batch_signature(s) for s in scenarios.values()}) != 1:
-            raise UserError("run_points: the points of one batch must share terrain and timing")
+            raise UserError(
+                "run_points: the points of one batch must share terrain, timing and tractor"
+            )
         try:
             ground = next(iter(scenarios.values())).terrain(check=False)
         except UserError as err:
