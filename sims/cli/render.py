@@ -152,7 +152,7 @@ def view_command(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     region = drive_region_for(scenario)
     sim = scenario.build()
-    model, tiles = render_model(sim.terrain, *region, 1280, 720)
+    model, tiles = render_model(sim.terrain, *region, 1280, 720, sim.setups[0].tractor)
     data = mujoco.MjData(model)
     arrows = ForceArrows(sim, model, data)
     try:

@@ -100,7 +100,7 @@ class TractorRenderer:
         import mujoco
 
         self.model, self.tiles = render_model(
-            sim.terrain, x_range, y_range, options.width, options.height
+            sim.terrain, x_range, y_range, options.width, options.height, sim.setups[0].tractor
         )
         if self.model.nq != sim.model.nq:
             raise RuntimeError("render model and physics model differ in their joints")

@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     import mujoco
 
     from sims.terrain import Terrain
+    from sims.tractor_config import TractorConfig
 
 #: Camera names of :func:`tracking_camera`.
 CAMERAS: tuple[str, ...] = ("chase", "side", "front", "wheel")
@@ -96,14 +97,19 @@ def render_model(
     y_range: tuple[float, float],
     width: int,
     height: int,
+    tractor: TractorConfig | None = None,
 ) -> tuple[mujoco.MjModel, TerrainTiles]:
-    """The scene with one tractor and ``terrain`` over the region as visual heightfield tiles
-    (only where the terrain's grid is not zero) above the floor plane of its grade."""
+    """The scene with one tractor (``tractor``'s parts added, default the standard one) and
+    ``terrain`` over the region as visual heightfield tiles (only where the terrain's grid is
+    not zero) above the floor plane of its grade."""
     import mujoco
 
+    from sims.tractor_parts import add_parts
     from sims.vehicle_model import SCENE_XML
 
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    if tractor is not None and not tractor.is_standard:
+        add_parts(spec, tractor)
     spec.add_material(
         name="terrain",
         textures=["", "groundplane"],
