@@ -100,7 +100,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from sims.viz.run_plot import plot_run
 
-        plots = plot_run(columns, f"{scenario.name}: {scenario['description']}", out)
+        tractor = sim.setups[0].tractor
+        seat = tractor.seat if tractor.suspended_seat else None
+        title = f"{scenario.name}: {scenario['description']}"
+        plots = plot_run(columns, title, out, seat=seat, settle=scenario.settle)
     duration, mass = summary["duration_s"], summary["mass_kg"]
     print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
     speed, distance = summary["final_speed_kmh"], summary["distance_m"]

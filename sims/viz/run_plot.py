@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,11 +13,22 @@ import numpy as np  # noqa: E402
 
 from sims.vehicle_model import WHEELS  # noqa: E402
 
+if TYPE_CHECKING:
+    from sims.tractor_config import Seat
+
 COLOURS = {"fl": "tab:blue", "fr": "tab:orange", "rl": "tab:green", "rr": "tab:red"}
 
 
-def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[Path]:
-    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); returns paths."""
+def plot_run(
+    columns: dict[str, np.ndarray],
+    title: str,
+    out_dir: Path,
+    seat: Seat | None = None,
+    settle: float = 0.0,
+) -> list[Path]:
+    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); with a suspended
+    ``seat`` (and the floor columns recorded) also ``seat_transmissibility.png`` (the run's
+    cushion/floor estimate over ``t >= settle`` s beside the 1-DOF formula); returns paths."""
     t = columns["t"]
     fig, ax = plt.subplots(2, 2, figsize=(12, 7), constrained_layout=True)
     ax[0, 0].plot(t, columns["speed"] * 3.6)
@@ -50,4 +62,16 @@ def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[
     tyres_png = out_dir / "tyres.png"
     fig.savefig(tyres_png, dpi=110)
     plt.close(fig)
-    return [run_png, tyres_png]
+    paths = [run_png, tyres_png]
+    if seat is not None and "floor_az" in columns:
+        from sims.analysis.seat import run_transmissibility
+        from sims.viz.configuration_plot import plot_seat_transmissibility
+
+        window = t >= settle
+        if window.sum() > 16:
+            dt = float(np.median(np.diff(t)))
+            run = run_transmissibility(columns["floor_az"][window], columns["seat_az"][window], dt)
+            paths.append(
+                plot_seat_transmissibility(seat, out_dir / "seat_transmissibility.png", run=run)
+            )
+    return paths
