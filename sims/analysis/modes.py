@@ -12,17 +12,21 @@ states in ``userdata`` are not part of its state vector. Here the whole coupled 
 :meth:`Simulation.step` (``mj_step1``, tyre forces, drivers, ``mj_step2``), is differentiated by
 central finite differences over the MuJoCo state plus the tyre and driver states.
 
-Coordinates (:data:`COORDINATES`), chosen so that the neutral motions of a straight run on level
-ground (x, lateral position y, yaw; the wheel spin angles without runout) drop out exactly:
-chassis height ``z`` and ``roll``, ``pitch`` (z-y-x Euler angles of the free joint quaternion,
-rad; pitch > 0 nose down), the hinge angles of front axle roll and steering; the chassis linear
-velocity in the heading frame (``u`` forward, ``v`` left, ``w`` up; MuJoCo's free joint has it
-in world axes, where a yaw perturbation would be a side slip, not a neutral motion), the body
-frame angular velocity and the hinge velocities (spin rates included); the tyre deflections
-``f_x``, ``f_y`` of each wheel (m) and the driver's speed integral (m). The third tyre value in
+Coordinates (named, :func:`coordinate_layout`; every use indexes them by name), chosen so that
+the neutral motions of a straight run on level ground (x, lateral position y, yaw; the wheel
+spin angles without runout) drop out exactly: chassis height ``z`` and ``roll``, ``pitch``
+(z-y-x Euler angles of the free joint quaternion, rad; pitch > 0 nose down), the angles of the
+tractor's other hinges and slides (front axle roll, steering, and with the parts of
+:mod:`sims.tractor_config` the front suspension, the seat travel and the implement's hitch
+pitch: mode groups of the same names); the chassis linear velocity in the heading frame (``u``
+forward, ``v`` left, ``w`` up; MuJoCo's free joint has it in world axes, where a yaw
+perturbation would be a side slip, not a neutral motion), the body frame angular velocity and
+the joint velocities (``<joint>_rate``, spin rates included); the tyre deflections ``f_x``,
+``f_y`` of each wheel (m) and the driver's speed integral (m). The third tyre value in
 ``userdata`` (the last radial deflection, which only sizes the footprint) is an output of each
-step, not a state; it is kept at its nominal value. The hinge angles enter ``qpos`` directly (for
-hinges ``mj_integratePos`` is an addition), the free joint through its Euler angles.
+step, not a state; it is kept at its nominal value. The hinge and slide positions enter
+``qpos`` directly (for them ``mj_integratePos`` is an addition), the free joint through its
+Euler angles.
 
 Units: SI (m, rad, s, Hz); speeds in km/h only where the key says so.
 """

@@ -104,6 +104,10 @@ def test_scenario_picks_a_tractor_and_set_reaches_its_keys(tmp_path: Path) -> No
     (tmp_path / "mine.toml").write_text('name = "mine"\n[ballast]\nfront_mass_kg = 300.0\n')
     (tmp_path / "drive.toml").write_text('tractor = "mine.toml"\nspeed_kmh = 10.0\n')
     assert load_scenario(tmp_path / "drive.toml").tractor().ballast.front_mass == 300.0
+    # ... or change the (standard) tractor's parts in tables.
+    (tmp_path / "seat.toml").write_text('[tractor.seat]\ntype = "suspended"\nmass_kg = 90.0\n')
+    seat = load_scenario(tmp_path / "seat.toml").tractor().seat
+    assert seat.type == "suspended" and seat.mass == 90.0
     # Points with different tractors do not share a batch; equal tractors do.
     base = load_scenario("runout")
     signatures = {
