@@ -115,6 +115,8 @@ def run(args: argparse.Namespace) -> int:
     )
     if "iso2631" in summary:
         print(f"  ISO 2631-1 vector sum a_v = {summary['iso2631']['av_vector_sum']:.3f} m/s^2")
+    if sim.setups[0].tractor.suspended_seat and summary.get("seat_value") is not None:
+        print(f"  SEAT value (ISO 10326-1, cushion over floor) = {summary['seat_value']:.2f}")
     print(
         "  min wheel load: "
         + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
