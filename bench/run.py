@@ -20,6 +20,7 @@ SECTIONS: list[str] = [
     "bench.batch_bench",
     "bench.recording_bench",
     "bench.render_bench",
+    "bench.fit_bench",
 ]
 
 

@@ -73,7 +73,8 @@ TL_SPIN_DOF = 11  # 4 columns
 TL_FIRST_WHEEL = 15
 TL_N_DOF = 16  # the tractor's dofs are root_dof .. root_dof + n_dof - 1
 TL_N_QPOS = 17
-N_TL = 18
+TL_FLOOR_ACCEL = 18  # the floor accelerometer under a suspended seat (the seat's if rigid)
+N_TL = 19
 
 # Per-wheel outputs of the last step.
 WO_FX = 0  # N, longitudinal force in the wheel ground frame
@@ -162,6 +163,10 @@ C_STEER_FR = BASE_COLUMNS.index("steer_fr")
 C_DRIVE_TORQUE = BASE_COLUMNS.index("drive_torque")
 C_BRAKE_TORQUE = BASE_COLUMNS.index("brake_torque")
 N_COLUMNS = len(COLUMNS)
+#: Recorded after :data:`COLUMNS` when a tractor of the model has a suspended seat: the cab
+#: floor's acceleration under the seat (m/s^2, chassis axes, gravity removed); ``seat_a*`` are
+#: then measured on the cushion. A rigid seat's floor columns repeat its seat columns.
+FLOOR_COLUMNS = ("floor_ax", "floor_ay", "floor_az")
 #: The unit of every recorded column ("": dimensionless).
 _BASE_UNITS = {
     "t": "s",
@@ -186,6 +191,7 @@ _WHEEL_UNITS = {
 }
 UNITS = {
     **_BASE_UNITS,
+    **dict.fromkeys(FLOOR_COLUMNS, "m/s^2"),
     **{f"{q}_{w}": _WHEEL_UNITS[q] for w in WHEEL_NAMES for q, _ in WHEEL_QUANTITIES},
 }
 _WHEEL_OUT_COLUMNS = np.array([c for _, c in WHEEL_QUANTITIES], dtype=np.int64)
@@ -673,6 +679,11 @@ def record_row(
         r[C_SEAT_AX] = sensordata[acc] - gravity * xmat[chassis, 6]
         r[C_SEAT_AY] = sensordata[acc + 1] - gravity * xmat[chassis, 7]
         r[C_SEAT_AZ] = sensordata[acc + 2] - gravity * xmat[chassis, 8]
+        if r.shape[0] > N_COLUMNS:  # the floor under a suspended seat
+            floor = lay[TL_FLOOR_ACCEL]
+            r[N_COLUMNS] = sensordata[floor] - gravity * xmat[chassis, 6]
+            r[N_COLUMNS + 1] = sensordata[floor + 1] - gravity * xmat[chassis, 7]
+            r[N_COLUMNS + 2] = sensordata[floor + 2] - gravity * xmat[chassis, 8]
         cmd = commands[i]
         r[C_STEER_FL] = cmd[drv.CMD_STEER_LEFT]
         r[C_STEER_FR] = cmd[drv.CMD_STEER_RIGHT]

@@ -31,8 +31,10 @@ from sims.errors import UserError
 from sims.recording import Recording
 from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
 from sims.terrain import Terrain, flat
+from sims.tractor_config import STANDARD, TractorConfig
 from sims.vehicle_model import (
     IS_FRONT,
+    PARKING_LOCKS,
     WHEELS,
     TractorIndex,
     build_model,
@@ -60,7 +62,8 @@ class RunInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class TractorSetup:
-    """One tractor: its four tyres (fl, fr, rl, rr), driver and initial state (SI).
+    """One tractor: its four tyres (fl, fr, rl, rr), driver, initial state (SI) and
+    configuration (ballast, implement, suspensions: :mod:`sims.tractor_config`).
 
     ``initial_speed`` (m/s, forward), ``initial_x`` (m, the rear axle's start along x) and
     ``initial_yaw`` (rad) place it at the reset, in static equilibrium on the ground below.
@@ -71,13 +74,16 @@ class TractorSetup:
     initial_speed: float = 0.0  # m/s, forward
     initial_x: float = 0.0  # m
     initial_yaw: float = 0.0  # rad
+    tractor: TractorConfig = STANDARD
 
     @classmethod
-    def standard(cls, speed: float = 0.0, **driver: object) -> TractorSetup:
-        """The standard tractor on its shipped tyres, holding ``speed`` (m/s)."""
+    def standard(
+        cls, speed: float = 0.0, tractor: TractorConfig = STANDARD, **driver: object
+    ) -> TractorSetup:
+        """The standard tractor (or ``tractor``) on its shipped tyres, holding ``speed`` (m/s)."""
         front, rear = load_tyre(FRONT_TYRE), load_tyre(REAR_TYRE)
         config = DriverConfig(speed_profile=((0.0, speed),), **driver)  # type: ignore[arg-type]
-        return cls((front, front, rear, rear), config, initial_speed=speed)
+        return cls((front, front, rear, rear), config, initial_speed=speed, tractor=tractor)
 
 
 @dataclass
@@ -94,18 +100,20 @@ class WheelState:
     rolling_moment: float  # N m
 
 
-def _concat(parts: list[np.ndarray], n_tractors: int) -> Recording:
+def _concat(parts: list[np.ndarray], n_tractors: int, columns: tuple[str, ...]) -> Recording:
+    units = {c: cp.UNITS[c] for c in columns}
     if not parts:
-        return Recording(np.zeros((0, n_tractors, cp.N_COLUMNS)), cp.COLUMNS, cp.UNITS)
-    return Recording(np.concatenate(parts, axis=0), cp.COLUMNS, cp.UNITS)
+        return Recording(np.zeros((0, n_tractors, len(columns))), columns, units)
+    return Recording(np.concatenate(parts, axis=0), columns, units)
 
 
 class ChunkSink(Protocol):
     """Receives a run's rows chunk by chunk (:meth:`Simulation.run`)."""
 
     def chunk(self, full: np.ndarray, recorded: np.ndarray) -> None:
-        """``full[n, T, N_COLUMNS]``: every step of the chunk (full rate); ``recorded``: the
-        rows of it the recording keeps (every ``record_every``-th step, and a failing one)."""
+        """``full[n, T, column]``: every step of the chunk (full rate, the simulation's
+        ``columns``); ``recorded``: the rows of it the recording keeps (every
+        ``record_every``-th step, and a failing one)."""
 
 
 class Simulation:
@@ -142,7 +150,15 @@ class Simulation:
         self.n_wheels = 4 * self.n_tractors
         self.footprint_samples = int(footprint_samples)
         nuser = self.n_wheels * cp.WHEEL_STATES + self.n_tractors * cp.DRIVER_STATES
-        self.model = build_model(self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser)
+        configs = [s.tractor for s in self.setups]
+        self.model = build_model(
+            self.n_tractors, spacing_m, timestep=timestep, nuserdata=nuser, tractors=configs
+        )
+        #: Recorded columns: :data:`sims.coupling.COLUMNS`, and the floor under the seat when a
+        #: tractor has a suspended seat (:data:`sims.coupling.FLOOR_COLUMNS`).
+        self.columns = cp.COLUMNS
+        if any(c.suspended_seat for c in configs):
+            self.columns = cp.COLUMNS + cp.FLOOR_COLUMNS
         # MuJoCo would silently reset the data on a non-finite or huge qpos, qvel or qacc (and
         # the run would go on from the model's initial pose); the coupling's check reports it.
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
@@ -196,6 +212,9 @@ class Simulation:
             lay[cp.TL_ROOT_DOF] = idx.root_dofadr
             lay[cp.TL_SEAT_ACCEL] = idx.seat_accel_adr
             lay[cp.TL_SEAT_GYRO] = idx.seat_gyro_adr
+            lay[cp.TL_FLOOR_ACCEL] = (
+                idx.floor_accel_adr if idx.floor_accel_adr >= 0 else idx.seat_accel_adr
+            )
             lay[cp.TL_STEER_ACT : cp.TL_STEER_ACT + 2] = idx.steer_act_ids
             lay[cp.TL_DRIVE_ACT : cp.TL_DRIVE_ACT + 4] = idx.drive_act_ids
             lay[cp.TL_SPIN_DOF : cp.TL_SPIN_DOF + 4] = idx.spin_dofadr
@@ -231,6 +250,8 @@ class Simulation:
         # Joint order in the tendon: spin_fl, spin_fr, spin_rl, spin_rr.
         m.wrap_prm[adr : adr + num] = (0.5, 0.5, -0.5 * ratio, -0.5 * ratio)
         m.eq_active0[m.equality(f"{prefix}four_wheel_drive").id] = setup.driver.four_wheel_drive
+        for lock in PARKING_LOCKS:
+            m.eq_active0[m.equality(f"{prefix}{lock}").id] = setup.driver.parking_brake
 
     def _tractor_dofs(self, idx: TractorIndex) -> int:
         m = self.model
@@ -272,6 +293,8 @@ class Simulation:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._views()
+        #: What happened during the run that the user should hear of (one line each).
+        self.events: list[str] = []
         for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
             loads = self.static_wheel_loads(i)
             sink = np.array([loads[j] / t.stiffness.vertical for j, t in enumerate(setup.tyres)])
@@ -385,6 +408,7 @@ class Simulation:
                 record_every,
                 offset,
             )
+            self._check_parking_locks()
             return done, int(self.status[cp.ST_ROWS])
         rows = 0
         for k in range(n_steps):
@@ -399,7 +423,32 @@ class Simulation:
             )
             if failed:
                 return k + 1, rows
+        self._check_parking_locks()
         return n_steps, rows
+
+    def _check_parking_locks(self) -> None:
+        """Release a parking lock whose holding torque exceeds the parking brake's capacity
+        (``parking_torque``, N m per rear wheel): from then on the brake slips on its friction
+        loss. Checked after every chunk of steps (``run``: every simulated second)."""
+        m, d = self.model, self.data
+        rows = np.flatnonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        if not len(rows):
+            return
+        for i, setup in enumerate(self.setups):
+            if not setup.driver.parking_brake:
+                continue
+            for lock in PARKING_LOCKS:
+                eq = m.equality(f"{self.indices[i].prefix}{lock}").id
+                if not d.eq_active[eq]:
+                    continue
+                torque = float(np.sum(d.efc_force[rows[d.efc_id[rows] == eq]]))
+                capacity = setup.driver.parking_torque
+                if abs(torque) > capacity:
+                    d.eq_active[eq] = 0
+                    self.events.append(
+                        f"t = {d.time:.2f} s: tractor {i}'s {lock} released: holding needs "
+                        f"{abs(torque):.0f} N m, the parking brake gives {capacity:.0f} N m"
+                    )
 
     def _failure(self) -> str | None:
         """The message of the failed check of the last step, or None if it passed."""
@@ -427,7 +476,7 @@ class Simulation:
     def step(self, n_steps: int = 1) -> None:
         """Advance ``n_steps`` physics steps without recording; a failed check raises
         :class:`SimulationError`."""
-        self._advance(n_steps, np.zeros((0, self.n_tractors, cp.N_COLUMNS)), 1 << 62, 0)
+        self._advance(n_steps, np.zeros((0, self.n_tractors, len(self.columns))), 1 << 62, 0)
         message = self._failure()
         if message:
             raise SimulationError(message)
@@ -460,7 +509,7 @@ class Simulation:
         # With sinks the loop records every step (the measures need the full rate) and the
         # recording takes every record_every-th row of it; without, the loop decimates.
         capacity = per_chunk + 2 if full_rate else per_chunk // record_every + 2
-        buffer = np.zeros((capacity, self.n_tractors, cp.N_COLUMNS))
+        buffer = np.zeros((capacity, self.n_tractors, len(self.columns)))
         try:
             while done_total < n_total:
                 n = min(per_chunk, n_total - done_total)
@@ -481,12 +530,12 @@ class Simulation:
                 done_total += done
                 message = self._failure()
                 if message:
-                    raise SimulationError(message, _concat(parts, self.n_tractors))
+                    raise SimulationError(message, _concat(parts, self.n_tractors, self.columns))
                 if progress is not None:
                     progress(done_total * self.dt, n_total * self.dt)
         except KeyboardInterrupt:
-            raise RunInterrupted(_concat(parts, self.n_tractors)) from None
-        return _concat(parts, self.n_tractors)
+            raise RunInterrupted(_concat(parts, self.n_tractors, self.columns)) from None
+        return _concat(parts, self.n_tractors, self.columns)
 
     # ------------------------------------------------------------- read-outs
     @property

@@ -14,7 +14,11 @@ memory; after a run the same accumulator takes the recorded columns in one go.
   first sample and evaluated over the window: ``awx_wd``, ``awy_wd``, ``awz_wk``,
   ``av_vector_sum`` (m/s^2), ``vdv_{x,y,z}`` (m/s^1.75), when the window spans more than
   :data:`MIN_COMFORT_WINDOW_S` and the sampling resolves the weightings
-  (:data:`MAX_COMFORT_SAMPLE_S`);
+  (:data:`MAX_COMFORT_SAMPLE_S`); the same of the cab floor under the seat (``floor_a*``
+  columns of a suspended seat; a rigid seat's floor is the seat itself): ``floor_awz_wk``
+  (m/s^2) and the SEAT value of ISO 10326-1, ``seat_value`` = ``awz_wk`` on the cushion over
+  ``floor_awz_wk`` (1 for a rigid seat; below 1 the seat isolates);
+* ``path_length_m`` and ``displacement_m`` (:func:`travel`): how far the tractor went;
 * per wheel: dynamic load coefficient ``dlc`` (std of F_z over the static load), minimum and
   maximum load (N), lift-off fraction (share of samples with F_z <= 0).
 """
@@ -53,12 +57,79 @@ MEASURES = (
     "pitch_rate_rms",
     "roll_rate_rms",
     *COMFORT_MEASURES,
+    "floor_awz_wk",
+    "seat_value",
     *(f"dlc_{w}" for w in WHEELS),
     *(f"fz_min_{w}" for w in WHEELS),
     *(f"lift_off_{w}" for w in WHEELS),
 )
 #: Measures whose maximum over speed marks a resonance (minimum wheel load is not one).
 PEAK_MEASURES = tuple(m for m in MEASURES if not m.startswith(("fz_min", "lift_off")))
+#: A peak measure whose largest value over a sweep stays below this (in its own unit: m/s^2,
+#: rad/s, m/s^1.75 or, for a dynamic load coefficient, a fraction of the static load) holds
+#: no signal, only rounding noise (a symmetric run's lateral seat acceleration is about 1e-13
+#: m/s^2; the least a seated person feels is about 1e-2 m/s^2).
+NO_SIGNAL = 1e-6
+
+
+def measure_unit(measure: str) -> str:
+    """The unit of a measure of :data:`MEASURES` (plain text)."""
+    if measure.startswith(("dlc_", "lift_off_")):
+        return ""
+    if measure.startswith("fz_min_"):
+        return "N"
+    if measure.endswith("_rate_rms"):
+        return "rad/s"
+    if measure.startswith("vdv_"):
+        return "m/s^1.75"
+    return "m/s^2"
+
+
+def seat_value(cushion_awz: float, floor_awz: float) -> float:
+    """SEAT value (ISO 10326-1): Wk-weighted r.m.s. on the cushion over that on the floor;
+    NaN when the floor does not move."""
+    return cushion_awz / floor_awz if floor_awz > 0.0 else math.nan
+
+
+def travel(columns: dict[str, np.ndarray]) -> dict[str, Any]:
+    """How far the chassis origin went: ``path_length_m`` along its recorded path (m, 3-D, so
+    a slide down a slope counts) and ``displacement_m`` from the first to the last sample (m,
+    world ``x``, ``y``, ``z`` and the ``straight_line`` distance)."""
+    track = Travel()
+    track.add(np.stack([np.asarray(columns[k], dtype=float) for k in "xyz"], axis=1))
+    return track.result()
+
+
+class Travel:
+    """Path length and displacement of positions ``xyz[n, 3]`` (m) fed chunk by chunk."""
+
+    def __init__(self) -> None:
+        self.first: np.ndarray | None = None
+        self.last: np.ndarray | None = None
+        self.length = 0.0
+
+    def add(self, xyz: np.ndarray) -> None:
+        """The next positions."""
+        if not len(xyz):
+            return
+        if self.first is None:
+            self.first = xyz[0].copy()
+            joined = xyz
+        else:
+            joined = np.concatenate([self.last[None, :], xyz])
+        self.length += float(np.sum(np.linalg.norm(np.diff(joined, axis=0), axis=1)))
+        self.last = xyz[-1].copy()
+
+    def result(self) -> dict[str, Any]:
+        """``path_length_m`` and ``displacement_m`` (``x``, ``y``, ``z``, ``straight_line``)."""
+        moved = np.zeros(3) if self.first is None else self.last - self.first
+        return {
+            "path_length_m": self.length,
+            "displacement_m": {
+                **{k: float(v) for k, v in zip("xyz", moved, strict=True)},
+                "straight_line": float(np.linalg.norm(moved)),
+            },
+        }
 
 
 def rms_about_mean(values: np.ndarray) -> float:
@@ -165,10 +236,15 @@ class RunMeasures:
         self.before = Moments(len(_MOMENT_COLUMNS))
         resolvable = math.isfinite(self.dt) and 0.0 < self.dt <= MAX_COMFORT_SAMPLE_S
         self.comfort = comfort.SeatComfort(self.dt) if resolvable else None
+        # The floor under a suspended seat, where recorded (a rigid seat's is the seat).
+        self.has_floor = "floor_az" in self.index
+        self.floor_comfort = comfort.SeatComfort(self.dt) if resolvable else None
+        self.travel = Travel()
         self.first: dict[str, float] = {}
         self.last: dict[str, float] = {}
         # The columns a run's chunks are cut to: the moments' first, in their order.
-        self._used_names = (*_MOMENT_COLUMNS, "t", "x", "speed")
+        floor = tuple(f"floor_{a}" for a in SEAT_AXES) if self.has_floor else ()
+        self._used_names = (*_MOMENT_COLUMNS, "t", "x", "y", "z", "speed", *floor)
         self._used = np.array([self.index[c] for c in self._used_names])
         self._pending: list[np.ndarray] = []
         self._pending_rows = 0
@@ -193,6 +269,8 @@ class RunMeasures:
 
     def add(self, columns: dict[str, np.ndarray]) -> None:
         """The next samples of the tractor's columns (at least those the measures use)."""
+        if not self.first:  # the columns given decide whether a floor is recorded
+            self.has_floor = "floor_az" in columns
         block = np.column_stack([np.asarray(columns[c], dtype=float) for c in _MOMENT_COLUMNS])
         self._add(columns, block)
 
@@ -203,6 +281,8 @@ class RunMeasures:
         if not self.first:
             self.first = {k: float(columns[k][0]) for k in ("t", "x") if k in columns}
         self.last = {k: float(columns[k][-1]) for k in ("t", "x", "speed") if k in columns}
+        if all(k in columns for k in "xyz"):
+            self.travel.add(np.stack([np.asarray(columns[k], dtype=float) for k in "xyz"], 1))
         inside = t >= self.settle
         if inside.all():
             self.window.add(block)
@@ -217,6 +297,12 @@ class RunMeasures:
                 self.comfort.add(*seat, inside)
             else:  # a failed run's last row: no comfort figures from it on
                 self.comfort = None
+        if self.floor_comfort is not None and self.has_floor:
+            floor = [np.asarray(columns[f"floor_{a}"]) for a in SEAT_AXES]
+            if all(np.all(np.isfinite(s)) for s in floor):
+                self.floor_comfort.add(*floor, inside)
+            else:
+                self.floor_comfort = None
 
     def _stats(self, whole: bool) -> Moments:
         self._flush()
@@ -245,6 +331,15 @@ class RunMeasures:
             if n * self.dt > MIN_COMFORT_WINDOW_S:
                 iso = self.comfort.result(whole)
                 out.update({f"iso2631.{k}": float(v) for k, v in iso.items()})
+                floor_iso = iso  # a rigid seat: the seat sensor is on the floor
+                if self.has_floor:
+                    floor_iso = (
+                        self.floor_comfort.result(whole)
+                        if self.floor_comfort is not None
+                        else dict.fromkeys(iso, math.nan)
+                    )
+                out.update({f"iso2631_floor.{k}": float(v) for k, v in floor_iso.items()})
+                out["seat_value"] = seat_value(iso["awz_wk"], floor_iso["awz_wk"])
         return out
 
     def wheel_loads(self) -> dict[str, dict[str, float]]:
@@ -268,6 +363,8 @@ class RunMeasures:
         out = {m: ride.get(m, math.nan) for m in MEASURES[:8]}
         for m in COMFORT_MEASURES:
             out[m] = ride.get(f"iso2631.{m}", math.nan)
+        out["floor_awz_wk"] = ride.get("iso2631_floor.awz_wk", math.nan)
+        out["seat_value"] = ride.get("seat_value", math.nan)
         for w, load in self.wheel_loads().items():
             out[f"dlc_{w}"] = load["dynamic_load_coefficient"]
             out[f"fz_min_{w}"] = load["min_n"]
@@ -288,13 +385,17 @@ class RunMeasures:
             "duration_s": self.last["t"] if seen else 0.0,
             "analysis_from_s": self.settle,
             "final_speed_kmh": self.last["speed"] * 3.6 if seen else math.nan,
-            "distance_m": self.last["x"] - self.first["x"] if seen else 0.0,
+            **self.travel.result(),
         }
         ride = self.ride()
         iso = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631.")}
-        out.update({k: v for k, v in ride.items() if not k.startswith("iso2631.")})
+        floor = {k.split(".", 1)[1]: v for k, v in ride.items() if k.startswith("iso2631_floor.")}
+        out.update(
+            {k: v for k, v in ride.items() if not k.startswith(("iso2631.", "iso2631_floor."))}
+        )
         if iso:
             out["iso2631"] = iso
+            out["iso2631_floor"] = floor
         out["wheel_loads"] = self.wheel_loads()
         return out
 
@@ -317,7 +418,11 @@ def run_summary(
     measures; a run streams a :class:`RunMeasures` instead for full-rate figures."""
     r = recording.tractor(tractor)
     measures = RunMeasures(
-        settle, sample_interval(r["t"], sim.dt), sim.static_wheel_loads(tractor), tractor
+        settle,
+        sample_interval(r["t"], sim.dt),
+        sim.static_wheel_loads(tractor),
+        tractor,
+        recording.columns,
     )
     measures.add(r)
     return measures.summary(sim)

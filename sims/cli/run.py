@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         gl_backend()
     from sims.analysis.metrics import RunMeasures
     from sims.cli.progress import Progress
-    from sims.coupling import COLUMNS, UNITS
+    from sims.coupling import UNITS
     from sims.recording import SUMMARY_NAME, open_writer
     from sims.scenario import load_scenario
     from sims.simulation import RunInterrupted, SimulationError
@@ -80,14 +80,18 @@ def run(args: argparse.Namespace) -> int:
     sim = scenario.build()
     (out / SUMMARY_NAME).unlink(missing_ok=True)  # written again when the run is done
     series_path = out / f"timeseries.{args.format}"
-    writer = open_writer(series_path, COLUMNS, UNITS, args.format)
-    measures = RunMeasures(scenario.settle, sim.dt, sim.static_wheel_loads())
+    units = {c: UNITS[c] for c in sim.columns}
+    writer = open_writer(series_path, sim.columns, units, args.format)
+    measures = RunMeasures(scenario.settle, sim.dt, sim.static_wheel_loads(), 0, sim.columns)
     sinks: list = [writer, measures]
+    tractor = sim.setups[0].tractor
+    seat = tractor.seat if tractor.suspended_seat else None
     plot_sink = None
     if not args.no_plots:
         from sims.viz.run_plot import RunPlotSink
 
-        plot_sink = RunPlotSink(scenario.duration)
+        seat_from = scenario.settle if seat is not None else None
+        plot_sink = RunPlotSink(scenario.duration, columns=sim.columns, seat_from=seat_from)
         sinks.append(plot_sink)
     progress = Progress(f"{scenario.name}", unit="s simulated")
     failure: SimulationError | None = None
@@ -117,18 +121,31 @@ def run(args: argparse.Namespace) -> int:
     summary["overrides"] = overrides
     summary["completed"] = failure is None
     summary["rows"] = writer.rows
+    summary["events"] = list(sim.events)
     if failure is not None:
         summary["error"] = str(failure)
     (out / SUMMARY_NAME).write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
     plots = []
     if plot_sink is not None:
-        from sims.viz.run_plot import plot_run
+        from sims.viz.run_plot import plot_run, run_title
 
-        plots = plot_run(plot_sink.series(), f"{scenario.name}: {scenario['description']}", out)
+        title = run_title(scenario, overrides)
+        plots = plot_run(
+            plot_sink.series(),
+            title,
+            out,
+            seat=seat,
+            settle=scenario.settle,
+            seat_columns=plot_sink.seat_columns(),
+        )
     duration, mass = summary["duration_s"], summary["mass_kg"]
     print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
-    speed, distance = summary["final_speed_kmh"], summary["distance_m"]
-    print(f"  final speed {speed:.1f} km/h, distance {distance:.1f} m")
+    speed, moved = summary["final_speed_kmh"], summary["displacement_m"]
+    print(
+        f"  final speed {speed:.1f} km/h, path {summary['path_length_m']:.1f} m, "
+        f"displacement {moved['straight_line']:.1f} m "
+        f"(x {moved['x']:+.1f}, y {moved['y']:+.1f}, z {moved['z']:+.1f} m)"
+    )
     print(
         "  seat acceleration rms x/y/z: "
         + " / ".join(f"{summary[f'seat_{a}_rms']:.3f}" for a in ("ax", "ay", "az"))
@@ -136,11 +153,15 @@ def run(args: argparse.Namespace) -> int:
     )
     if "iso2631" in summary:
         print(f"  ISO 2631-1 vector sum a_v = {summary['iso2631']['av_vector_sum']:.3f} m/s^2")
+    if sim.setups[0].tractor.suspended_seat and summary.get("seat_value") is not None:
+        print(f"  SEAT value (ISO 10326-1, cushion over floor) = {summary['seat_value']:.2f}")
     print(
         "  min wheel load: "
         + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
     )
     print(f"  wrote {series_path}, {out / SUMMARY_NAME}" + "".join(f", {p}" for p in plots))
+    for event in sim.events:
+        print(f"  {event}")
     if failure is not None:
         raise failure
     return 0
