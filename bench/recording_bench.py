@@ -4,7 +4,8 @@ Side by side in one run (issue 14):
 
 - wall time of a 600 s ``runout`` run recorded at full rate (the command line's sinks: the
   writer and the running measures; CSV and Parquet) against the same run with recording off
-  (no sinks), interleaved, best of the repeats;
+  (no sinks at all) and with the summary's measures only (no time series), interleaved, best
+  of the repeats;
 - peak memory (``ru_maxrss`` of a fresh process) of ``tractor-sim run`` over 60 s and 3600 s;
 - CSV and Parquet of one run against the values in memory;
 - a run killed with SIGKILL once it reports 30 s simulated: what its file holds.
@@ -51,7 +52,7 @@ def _env() -> dict[str, str]:
 
 
 def _long_run(kind: str, folder: Path) -> float:
-    """Wall time (s) of the 600 s run: ``off``, ``csv`` or ``parquet``."""
+    """Wall time (s) of the 600 s run: ``off``, ``measures``, ``csv`` or ``parquet``."""
     from sims.analysis.metrics import RunMeasures
     from sims.coupling import COLUMNS, UNITS
     from sims.recording import open_writer
@@ -63,8 +64,10 @@ def _long_run(kind: str, folder: Path) -> float:
     sinks: list = []
     writer = None
     if kind != "off":
+        sinks = [RunMeasures(scenario.settle, sim.dt, sim.static_wheel_loads())]
+    if kind in ("csv", "parquet"):
         writer = open_writer(folder / f"timeseries.{kind}", COLUMNS, UNITS)
-        sinks = [writer, RunMeasures(scenario.settle, sim.dt, sim.static_wheel_loads())]
+        sinks.append(writer)
     sim.run(scenario.duration, sinks=sinks, keep=False)
     if writer is not None:
         writer.close()
@@ -132,14 +135,20 @@ def run() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         _long_run("csv", folder)  # compile and warm the caches
-        times: dict[str, list[float]] = {"off": [], "csv": [], "parquet": []}
+        times: dict[str, list[float]] = {"off": [], "measures": [], "csv": [], "parquet": []}
         for _ in range(REPEATS):
             for kind in times:
                 times[kind].append(_long_run(kind, folder))
         off = min(times["off"])
         print(f"{LONG_S:.0f} s runout, dt = 2 ms (best of {REPEATS}, interleaved)")
         print(f"{'recording':<28} {'wall s':>7} {'real-time factor':>17} {'/ off':>6}")
-        for kind, label in (("off", "off"), ("csv", "full, CSV"), ("parquet", "full, Parquet")):
+        labels = (
+            ("off", "off (no sinks)"),
+            ("measures", "summary measures only"),
+            ("csv", "full, CSV"),
+            ("parquet", "full, Parquet"),
+        )
+        for kind, label in labels:
             best = min(times[kind])
             print(f"{label:<28} {best:>7.2f} {LONG_S / best:>17.0f} {best / off:>6.2f}")
         print("goal: full recording within 1.5 x off")
