@@ -141,8 +141,11 @@ class RunPlotSink:
             if self.count > 2 * self.bins:
                 self.rows = None  # too many to draw one by one: the envelope only
         where = np.clip((rows[:, 0] / self.duration * self.bins).astype(int), 0, self.bins - 1)
-        np.minimum.at(self.low, where, rows)
-        np.maximum.at(self.high, where, rows)
+        # Rows come in time order: each bin's rows are one run of them.
+        starts = np.flatnonzero(np.r_[True, where[1:] != where[:-1]])
+        bins = where[starts]
+        self.low[bins] = np.minimum(self.low[bins], np.minimum.reduceat(rows, starts))
+        self.high[bins] = np.maximum(self.high[bins], np.maximum.reduceat(rows, starts))
         if self.seat_index is not None and self.seat_count < MAX_SEAT_SAMPLES:
             seat = recorded[:, self.tractor, self.seat_index]
             seat = seat[seat[:, 0] >= self.seat_from][: MAX_SEAT_SAMPLES - self.seat_count]
