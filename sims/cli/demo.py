@@ -221,12 +221,24 @@ def tyre_fit(out_root: Path) -> None:
     demo_fit(out_root)
 
 
+def tractor_configurations(out_root: Path) -> None:
+    """Standard, front ballast, plough, front suspension, suspended seat: resonances."""
+    from sims.cli.demo_configurations import configurations_demo
+
+    configurations_demo(out_root)
+
+
 STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
     Step("combined-slip", "combined slip: the friction-ellipse form", combined_slip_forms),
     Step("fit", "tyre parameters from synthetic rig data, 30 % off at the start", tyre_fit),
     Step("runout", "the tractor at 40 km/h with 5 mm rear runout", tractor_runout),
     Step("sweep", "speed sweep for the critical velocity (runout)", runout_sweep),
+    Step(
+        "configurations",
+        "rear-runout resonance of the tractor configurations",
+        tractor_configurations,
+    ),
     Step("video", "video of the tractor at the critical speed (runout)", demo_video),
 ]
 
