@@ -13,7 +13,9 @@ Each step (design brief, section 5):
 
 :func:`advance` runs this loop for many steps in compiled code, calling ``mj_step1`` and
 ``mj_step2`` through their C addresses (:mod:`sims.mjc`); :class:`sims.simulation.Simulation`
-falls back to stepping from Python with the same functions where that is unavailable.
+falls back to stepping from Python with the same functions where that is unavailable. The step
+functions are inlined into the loop (``inline="always"``): it reads the bundles' fields in one
+compiled function, which keeps the named bundles as fast as the positional tuples they replace.
 
 The tyre deflections (``f_x``, ``f_y``, and the last radial deflection, which sizes the
 footprint), the drivers' integrators and the brake torques last commanded live in
@@ -308,7 +310,7 @@ def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tyre_forces(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -506,7 +508,7 @@ def restore_brakes(
             frictionloss[tractor_layout[i, TL_SPIN_DOF + k]] = driver_state[i, DS_BRAKE + k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work: Work) -> None:
     """Between ``mj_step1`` and ``mj_step2`` of the step from ``t`` (s) over ``dt`` (s): tyre
     forces, then the drivers (bundles: :class:`MjArrays`, :class:`Tyres`, :class:`Fleet`,
@@ -542,7 +544,7 @@ def _upright(qpos: np.ndarray, adr: int) -> float:
     return 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def check(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -697,7 +699,7 @@ def record_row(
                 r[N_BASE + j * nq + q] = wheel_out[first + j, wheel_columns[q]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def post_step(
     t: float,
     gravity: float,
