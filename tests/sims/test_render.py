@@ -188,6 +188,7 @@ def test_view_without_a_display_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
     assert "needs a display" in capsys.readouterr().err
 
 
+@pytest.mark.needs_tool("xvfb-run", package="xvfb")
 def test_view_runs_on_a_virtual_display(tmp_path: Path) -> None:
     """The interactive viewer on Xvfb (installed by .ci/run): it opens, steps the tyre model in
     real time for the scenario's duration, closes its window and exits cleanly (its thread is
