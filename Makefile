@@ -6,15 +6,24 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test bench lint format install install-test clean
 
+PIP := $(BIN)/pip install -q --disable-pip-version-check
+
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
+	$(PIP) --upgrade pip
 
-install: $(BIN)/python
-	$(BIN)/pip install -q -e .
+# Install (editable) only when pyproject.toml changed since the last install: a stamp file each.
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(PIP) -e .
+	touch $@
 
-install-test: $(BIN)/python
-	$(BIN)/pip install -q -e '.[test]'
+$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	$(PIP) -e '.[test]'
+	touch $@
+
+install: $(VENV)/.installed
+
+install-test: $(VENV)/.installed-test
 
 demo: install
 	$(BIN)/python -m sims.cli.demo --out out
