@@ -32,8 +32,17 @@ class KeySpec:
 
     low: float
     high: float
-    unit: str
+    unit: str  # "1": dimensionless
     meaning: str
+
+    def range_text(self) -> str:
+        """``"0.1 to 2 m"``, or ``"0.5 to 1.5"`` for a dimensionless key."""
+        unit = "" if self.unit == "1" else f" {self.unit}"
+        return f"{self.low:g} to {self.high:g}{unit}"
+
+    def unit_text(self) -> str:
+        """``"in m"``, or ``"(dimensionless)"``."""
+        return "(dimensionless)" if self.unit == "1" else f"in {self.unit}"
 
 
 #: Group -> key -> allowed range and unit. The key order is the file's documented order.
@@ -161,13 +170,13 @@ def _checked_number(source: str, group: str, key: str, value: Any) -> float:
     spec = SCHEMA[group][key]
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ParameterError(
-            f"{source}: [{group}] {key} must be a number in {spec.unit}, got {value!r}"
+            f"{source}: [{group}] {key} must be a number {spec.unit_text()}, got {value!r}"
         )
     value = float(value)
     if not (spec.low <= value <= spec.high):
         raise ParameterError(
             f"{source}: [{group}] {key} = {value:g} is out of range; allowed "
-            f"{spec.low:g} to {spec.high:g} {spec.unit} ({spec.meaning})"
+            f"{spec.range_text()} ({spec.meaning})"
         )
     return value
 
@@ -232,8 +241,7 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
             if key not in table:
                 spec = keys[key]
                 raise ParameterError(
-                    f"{source}: [{group}] missing key {key} ({spec.meaning}, "
-                    f"{spec.low:g} to {spec.high:g} {spec.unit})"
+                    f"{source}: [{group}] missing key {key} ({spec.meaning}, {spec.range_text()})"
                 )
             values[key] = _checked_number(source, group, key, table[key])
         for name, curve in curves.items():

@@ -14,14 +14,16 @@ definition: driven (``s >= 0``) ``r*omega = v_x/(1 - s)``, braked (``s < 0``)
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from hohenheim.datafiles import read_text
 from hohenheim.model import TyreModel
-from hohenheim.params import ParameterError, TyreParams
+from hohenheim.params import SCHEMA, ParameterError, TyreParams
 
 #: Columns of ``timeseries.csv`` (SI units: s, m/s, rad/s, N, m; the slip angle in degrees).
 COLUMNS = (
@@ -115,46 +117,78 @@ def slip_sweep(
     return RigInputs(t, v_x, v_y, omega, np.full_like(t, wheel_load))
 
 
+#: Highest travel speed of the rig and of the tractor (km/h): agricultural tyres, the range of
+#: ``--speed-kmh``, of a scenario's ``speed_kmh`` and of a measurement's hub velocities.
+MAX_SPEED_KMH = 80.0
+#: Largest wheel load (N): the range of ``--wheel-load-n`` and of a measurement's ``F_z``.
+MAX_WHEEL_LOAD = 2e5
+#: Largest spin rate (rad/s): the top speed on the smallest rolling radius a tyre file allows.
+MAX_SPIN_RATE = MAX_SPEED_KMH / 3.6 / SCHEMA["geometry"]["rolling_radius"].low
+
+#: Columns of a measurement file -> (low, high, unit) of their values.
+MEASUREMENT_RANGES: dict[str, tuple[float, float, str]] = {
+    "t": (-math.inf, math.inf, "s"),
+    "v_x": (-MAX_SPEED_KMH / 3.6, MAX_SPEED_KMH / 3.6, "m/s"),
+    "v_y": (-MAX_SPEED_KMH / 3.6, MAX_SPEED_KMH / 3.6, "m/s"),
+    "omega": (-MAX_SPIN_RATE, MAX_SPIN_RATE, "rad/s"),
+    "F_z": (0.0, MAX_WHEEL_LOAD, "N"),
+}
+
+
+def _measured_value(path: Path, number: int, column: str, text: str | None) -> float:
+    """One cell of a measurement file as a number in its column's range."""
+    try:
+        value = float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{path}: row {number}, column {column}: {text!r} is not a number"
+        ) from None
+    low, high, unit = MEASUREMENT_RANGES[column]
+    if not math.isfinite(value):
+        raise ParameterError(f"{path}: row {number}, column {column} is not finite ({text!r})")
+    if not low <= value <= high:
+        raise ParameterError(
+            f"{path}: row {number}, column {column} = {value:g} {unit} is out of range; allowed "
+            f"{low:.4g} to {high:.4g} {unit}"
+        )
+    return value
+
+
 def read_measurement(path: str | Path) -> RigInputs:
     """Rig inputs from a CSV file with header ``t,v_x,v_y,omega,F_z`` (SI units).
 
-    Rows must have increasing, uniformly spaced time; errors name the file, row and column.
+    Rows must have increasing, uniformly spaced time; values must lie in
+    :data:`MEASUREMENT_RANGES`; errors name the file, row and column. The file is UTF-8 text
+    (a leading byte-order mark, as spreadsheets write, is accepted).
     """
     path = Path(path)
-    required = ("t", "v_x", "v_y", "omega", "F_z")
-    try:
-        handle = path.open(newline="")
-    except OSError as err:
-        raise ParameterError(f"{path}: cannot read measurement file ({err.strerror})") from None
-    with handle:
-        reader = csv.DictReader(handle)
-        header = [h.strip() for h in (reader.fieldnames or [])]
-        missing = [c for c in required if c not in header]
-        if missing:
+    required = tuple(MEASUREMENT_RANGES)
+    text = read_text(path, "measurement", ParameterError)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = [h.strip() for h in next(reader, [])]
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise ParameterError(
+            f"{path}: missing column(s) {', '.join(missing)}; the header must contain "
+            + ",".join(required)
+            + (f" (it has {','.join(header)})" if any(header) else " (the file is empty)")
+        )
+    index = {c: header.index(c) for c in required}
+    rows: list[list[float]] = []
+    for cells in reader:
+        number = reader.line_num
+        if not any(cell.strip() for cell in cells):
+            continue  # a blank line
+        absent = [c for c in required if index[c] >= len(cells)]
+        if absent:
             raise ParameterError(
-                f"{path}: missing column(s) {', '.join(missing)}; the header must contain "
-                + ",".join(required)
+                f"{path}: row {number} has {len(cells)} value(s) but the header has "
+                f"{len(header)} columns; missing: {', '.join(absent)}"
             )
-        rows: list[list[float]] = []
-        for number, row in enumerate(reader, start=2):
-            row = {(k or "").strip(): v for k, v in row.items()}
-            values = []
-            for column in required:
-                try:
-                    value = float(row[column])
-                except (TypeError, ValueError):
-                    raise ParameterError(
-                        f"{path}: row {number}, column {column}: {row.get(column)!r} is not a "
-                        "number"
-                    ) from None
-                if not math.isfinite(value):
-                    raise ParameterError(f"{path}: row {number}, column {column} is not finite")
-                values.append(value)
-            if values[4] < 0:
-                raise ParameterError(f"{path}: row {number}, column F_z must be >= 0 N")
-            rows.append(values)
+        values = [_measured_value(path, number, c, cells[index[c]].strip()) for c in required]
+        rows.append(values)
     if len(rows) < 2:
-        raise ParameterError(f"{path}: needs at least 2 data rows")
+        raise ParameterError(f"{path}: needs at least 2 data rows (has {len(rows)})")
     data = np.array(rows)
     steps = np.diff(data[:, 0])
     if np.any(steps <= 0):

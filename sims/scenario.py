@@ -14,6 +14,7 @@ converted to SI when the simulation is built.
 from __future__ import annotations
 
 import copy
+import difflib
 import math
 import tomllib
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from typing import Any
 
 from hohenheim import ParameterError, load_tyre
 from hohenheim.datafiles import read_toml, shipped_files
+from hohenheim.rig import MAX_SPEED_KMH
 from sims import terrain as terrain_mod
 from sims.driver import STEER_KINDS, DriverConfig
 from sims.errors import UserError
@@ -38,6 +40,8 @@ class Key:
     high: float | None = None
     choices: tuple[str, ...] | None = None
     meaning: str = ""
+    #: A file path: relative paths in a scenario file are resolved from that file's folder.
+    path: bool = False
 
 
 NUMBER = (int, float)
@@ -49,13 +53,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "description": Key(str, ""),
         "duration_s": Key(NUMBER, 20.0, 0.01, 3600.0, meaning="simulated time"),
         "settle_s": Key(NUMBER, 2.0, 0.0, 600.0, meaning="time before the analysis window"),
-        "speed_kmh": Key(NUMBER, 0.0, -40.0, 80.0, meaning="initial and target speed"),
+        "speed_kmh": Key(NUMBER, 0.0, -40.0, MAX_SPEED_KMH, meaning="initial and target speed"),
         "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01),
         "footprint_samples": Key(int, 9, 1, 64, meaning="terrain samples along the footprint"),
         "record_every": Key(int, 1, 1, 1000, meaning="record every n-th step"),
     },
     "tyres.front": {
-        "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path"),
+        "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path", path=True),
         "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
         "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's phase"),
         "right_phase_offset_deg": Key(
@@ -63,7 +67,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         ),
     },
     "tyres.rear": {
-        "file": Key(str, "520-70R38"),
+        "file": Key(str, "520-70R38", meaning="shipped tyre name or TOML path", path=True),
         "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
         "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0),
         "right_phase_offset_deg": Key(NUMBER, 0.0, -360.0, 360.0),
@@ -107,9 +111,46 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "road_seed": Key(int, 1, 0, 2**31 - 1),
         "coherence": Key(NUMBER, 0.0, 0.0, 1.0, meaning="left/right track coherence"),
         "road_dx_m": Key(NUMBER, 0.05, 0.005, 1.0),
-        "profile_file": Key(str, "", meaning="CSV with distance,left,right (m)"),
+        "profile_file": Key(str, "", meaning="CSV with distance,left,right (m)", path=True),
     },
 }
+
+
+def _check_speed_profile(where: str, value: list[Any]) -> list[list[float]]:
+    """``[[t_s, v_kmh], ...]``: times in the range of ``duration_s``, increasing; speeds in the
+    range of ``speed_kmh`` (one source of both ranges: :data:`SCHEMA`)."""
+    time, speed = SCHEMA[""]["duration_s"], SCHEMA[""]["speed_kmh"]
+    previous = 0.0
+    points = []
+    for i, point in enumerate(value):
+        if (
+            not isinstance(point, list)
+            or len(point) != 2
+            or not all(isinstance(p, NUMBER) and not isinstance(p, bool) for p in point)
+        ):
+            raise UserError(f"{where}[{i}] = {point!r}: must be [t_s, v_kmh], two numbers")
+        t, v = float(point[0]), float(point[1])
+        if not 0.0 < t <= time.high:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: time {t:g} s out of range; allowed above 0 to "
+                f"{time.high:g} s (the range of duration_s)"
+            )
+        if t <= previous:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: times must increase ({t:g} s after {previous:g} s)"
+            )
+        if not speed.low <= v <= speed.high:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: speed {v:g} km/h out of range; allowed "
+                f"{speed.low:g} to {speed.high:g} km/h (the range of speed_kmh)"
+            )
+        previous = t
+        points.append([t, v])
+    return points
+
+
+#: Keys whose values need more than a type and a range: (section, key) -> checker.
+STRUCTURED_CHECKS = {("driver", "speed_profile_kmh"): _check_speed_profile}
 
 
 def _check(source: str, section: str, key: str, value: Any) -> Any:
@@ -122,6 +163,8 @@ def _check(source: str, section: str, key: str, value: Any) -> Any:
     if isinstance(value, bool) or not isinstance(value, spec.kind):
         kind = "a number" if spec.kind == NUMBER else spec.kind.__name__
         raise UserError(f"{where} = {value!r}: must be {kind}")
+    if (section, key) in STRUCTURED_CHECKS:
+        return STRUCTURED_CHECKS[section, key](where, value)
     if spec.choices is not None and value not in spec.choices:
         raise UserError(f"{where} = {value!r}: allowed {', '.join(spec.choices)}")
     if spec.low is not None and not (spec.low <= value <= spec.high):
@@ -132,25 +175,32 @@ def _check(source: str, section: str, key: str, value: Any) -> Any:
     return float(value) if spec.kind == NUMBER else value
 
 
+def _subsections(key: str) -> list[str]:
+    """Schema sections below ``key`` (``"tyres"`` -> ``["tyres.front", "tyres.rear"]``)."""
+    return [s for s in SCHEMA if s.startswith(f"{key}.")]
+
+
 def _flatten(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {s: {} for s in SCHEMA}
     for key, value in data.items():
+        if isinstance(value, dict) and key not in SCHEMA and _subsections(key):
+            allowed = ", ".join(f"[{s}]" for s in _subsections(key))
+            for sub, table in value.items():
+                section = f"{key}.{sub}"
+                if not isinstance(table, dict):
+                    raise UserError(
+                        f"{source}: [{key}] has key {sub!r}, but [{key}] holds only the "
+                        f"sections {allowed}"
+                    )
+                if section not in SCHEMA:
+                    raise UserError(f"{source}: unknown section [{section}]; allowed: {allowed}")
+                out[section].update(table)
+            continue
         if isinstance(value, dict):
-            subsections = {k: v for k, v in value.items() if isinstance(v, dict)}
-            if subsections and f"{key}.{next(iter(subsections))}" in SCHEMA:
-                for sub, table in subsections.items():
-                    section = f"{key}.{sub}"
-                    if section not in SCHEMA:
-                        raise UserError(f"{source}: unknown section [{section}]")
-                    out[section].update(table)
-                rest = {k: v for k, v in value.items() if not isinstance(v, dict)}
-                if rest:
-                    raise UserError(f"{source}: [{key}] has unknown key(s) {sorted(rest)}")
-                continue
             if key not in SCHEMA:
                 raise UserError(
                     f"{source}: unknown section [{key}]; allowed: "
-                    + ", ".join(s for s in SCHEMA if s)
+                    + ", ".join(f"[{s}]" for s in SCHEMA if s)
                 )
             out[key].update(value)
         else:
@@ -166,18 +216,49 @@ def _flatten(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
     return out
 
 
+def _dotted(section: str, key: str) -> str:
+    return f"{section}.{key}" if section else key
+
+
+def _unknown_key_message(dotted: str) -> str:
+    """What ``--set DOTTED=...`` should have said: the keys of the section meant, or the close
+    matches among all keys."""
+    section, key = _split(dotted)
+    if dotted in SCHEMA or _subsections(dotted):  # a section given where a key belongs
+        sections = [dotted] if dotted in SCHEMA else _subsections(dotted)
+        keys = [_dotted(s, k) for s in sections for k in SCHEMA[s]]
+        return f"[{dotted}] is a section, not a key; its keys: {', '.join(keys)}"
+    if section in SCHEMA:
+        keys = [_dotted(section, k) for k in SCHEMA[section]]
+        where = f"[{section}]" if section else "the top level"
+        close = difflib.get_close_matches(dotted, keys, n=3, cutoff=0.6)
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        return f"unknown key{hint}; the keys of {where}: {', '.join(keys)}"
+    all_keys = [_dotted(s, k) for s in SCHEMA for k in SCHEMA[s]]
+    close = difflib.get_close_matches(dotted, all_keys, n=3, cutoff=0.6)
+    hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+    return (
+        f"unknown section [{section}]{hint}; the sections: "
+        + ", ".join(f"[{s}]" for s in SCHEMA if s)
+        + " (and the top-level keys); `tractor-sim keys` lists every key"
+    )
+
+
 def parse_override(text: str) -> tuple[str, str, Any]:
     """``"a.b.key=value"`` -> ``(section, key, value)``; the value is read as TOML."""
     if "=" not in text:
         raise UserError(f"--set {text!r}: expected KEY=VALUE, e.g. speed_kmh=30")
     dotted, raw = (part.strip() for part in text.split("=", 1))
+    if not dotted:
+        raise UserError(
+            f"--set {text!r}: no key before '='; expected KEY=VALUE, e.g. speed_kmh=30 "
+            "(`tractor-sim keys` lists every key)"
+        )
     section, key = _split(dotted)
     if section not in SCHEMA or key not in SCHEMA[section]:
-        if section in SCHEMA:  # a known section: its keys
-            allowed = [f"{section + '.' if section else ''}{k}" for k in SCHEMA[section]]
-        else:
-            allowed = [f"[{s}]" for s in SCHEMA if s] + ["top-level keys: " + ", ".join(SCHEMA[""])]
-        raise UserError(f"--set {dotted}: unknown key; allowed: {', '.join(allowed)}")
+        raise UserError(f"--set {dotted}: {_unknown_key_message(dotted)}")
+    if not raw and SCHEMA[section][key].kind is not str:
+        raise UserError(f"--set {dotted}=: no value after '='")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -325,10 +406,7 @@ class Scenario:
             else:
                 if not t["profile_file"]:
                     raise UserError(f"{self.source}: terrain.profile_file is required for profile")
-                path = Path(t["profile_file"])
-                if not path.is_absolute() and not path.exists():
-                    path = Path(self.source).parent / path
-                ground = terrain_mod.profile_csv(path, friction_scale=friction)
+                ground = terrain_mod.profile_csv(t["profile_file"], friction_scale=friction)
         except terrain_mod.TerrainError as err:
             raise UserError(str(err)) from None
         if grade_x or grade_y:
@@ -395,8 +473,22 @@ def shipped_scenarios() -> list[str]:
     return shipped_files("sims", "scenarios")
 
 
-def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
-    """Validate parsed TOML and fill in defaults."""
+def _resolved_path(value: str, base: Path) -> str:
+    """A path written in a scenario file, relative to that file's folder ``base``. A shipped
+    tyre's name (no folder, no ``.toml``, no such file beside the scenario) stays a name."""
+    if not value or Path(value).is_absolute():
+        return value
+    looks_like_path = value.endswith((".toml", ".csv")) or "/" in value or "\\" in value
+    if looks_like_path or (base / value).is_file():
+        return str(base / value)
+    return value
+
+
+def scenario_from_dict(
+    data: dict[str, Any], source: str = "<dict>", base: Path | None = None
+) -> Scenario:
+    """Validate parsed TOML and fill in defaults. ``base``: the folder relative file paths in
+    ``data`` are resolved from (the scenario file's; None: used as given)."""
     flat_values = _flatten(data, source)
     values = {
         section: {
@@ -407,11 +499,21 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         }
         for section, keys in SCHEMA.items()
     }
+    if base is not None:
+        for section, keys in SCHEMA.items():
+            for key, spec in keys.items():
+                if spec.path and key in flat_values[section]:
+                    values[section][key] = _resolved_path(values[section][key], base)
     return Scenario(values, source)
 
 
 def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """A shipped scenario by name (``runout``) or a user's TOML file, with overrides."""
+    """A shipped scenario by name (``runout``) or a user's TOML file, with overrides.
+
+    Relative file paths inside a user's file are read from that file's folder; paths given
+    in ``overrides`` (the command line's ``--set``) from the working directory."""
     data, source = read_toml(name_or_path, "sims", "scenarios", "scenario", UserError)
-    scenario = scenario_from_dict(data, source)
+    from_file = Path(name_or_path).suffix == ".toml" or Path(name_or_path).is_file()
+    base = Path(source).parent if from_file else None  # as read_toml tells path from name
+    scenario = scenario_from_dict(data, source, base)
     return scenario.with_overrides(overrides) if overrides else scenario

@@ -49,12 +49,15 @@ column index = x, rows in increasing y. This is the layout of MuJoCo's ``hfield_
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numba
 import numpy as np
+
+from hohenheim.datafiles import read_text
 
 __all__ = [
     "ISO8608_GD_N0",
@@ -546,28 +549,24 @@ PROFILE_COLUMNS = ("distance", "left", "right")
 
 def _read_profile_rows(path: Path) -> np.ndarray:
     """Rows of (distance, left, right) from a CSV file, validated; shape (n, 3), metres."""
-    try:
-        handle = path.open(newline="", encoding="utf-8-sig")
-    except OSError as error:
-        raise TerrainError(f"{path}: cannot open profile file ({error.strerror})") from error
-    with handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise TerrainError(f"{path}: empty file, expected header 'distance,left,right'")
-        names = [name.strip().lower() for name in header]
-        missing = [name for name in PROFILE_COLUMNS if name not in names]
-        if missing:
-            raise TerrainError(
-                f"{path}, line 1: missing column(s) {', '.join(missing)} "
-                f"(header has {', '.join(header) or 'nothing'})"
-            )
-        column_index = [names.index(name) for name in PROFILE_COLUMNS]
-        rows = []
-        for line_values in reader:
-            if not any(value.strip() for value in line_values):
-                continue
-            rows.append(_parse_profile_row(path, reader.line_num, line_values, column_index))
+    text = read_text(path, "profile", TerrainError)  # UTF-8, a byte-order mark accepted
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, None)
+    if header is None:
+        raise TerrainError(f"{path}: empty file, expected header 'distance,left,right'")
+    names = [name.strip().lower() for name in header]
+    missing = [name for name in PROFILE_COLUMNS if name not in names]
+    if missing:
+        raise TerrainError(
+            f"{path}, line 1: missing column(s) {', '.join(missing)} "
+            f"(header has {', '.join(header) or 'nothing'})"
+        )
+    column_index = [names.index(name) for name in PROFILE_COLUMNS]
+    rows = []
+    for line_values in reader:
+        if not any(value.strip() for value in line_values):
+            continue
+        rows.append(_parse_profile_row(path, reader.line_num, line_values, column_index))
     if len(rows) < 2:
         raise TerrainError(f"{path}: fewer than 2 data rows ({len(rows)})")
     data = np.array([values for _, values in rows])
@@ -587,7 +586,12 @@ def _parse_profile_row(
 ) -> tuple[int, tuple[float, float, float]]:
     parsed = []
     for name, index in zip(PROFILE_COLUMNS, column_index, strict=True):
-        text = values[index].strip() if index < len(values) else ""
+        if index >= len(values):
+            raise TerrainError(
+                f"{path}, line {line}: {len(values)} value(s) but the header names "
+                f"{name!r} as column {index + 1}; missing: {name}"
+            )
+        text = values[index].strip()
         try:
             number = float(text)
         except ValueError:

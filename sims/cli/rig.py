@@ -65,12 +65,14 @@ def _check_samples(duration: float, dt: float) -> None:
 
 def _common(args: argparse.Namespace) -> tuple[TyreParams, float, float]:
     dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
-    load = check_range("--wheel-load-n", args.wheel_load_n, 0.0, 2e5, "N", low_open=True)
+    load = check_range(
+        "--wheel-load-n", args.wheel_load_n, 0.0, rig.MAX_WHEEL_LOAD, "N", low_open=True
+    )
     return load_tyre_option(args.tyre), load, dt
 
 
 def _speed(value_kmh: float) -> float:
-    return check_range("--speed-kmh", value_kmh, 0.0, 80.0, "km/h", low_open=True) * KMH
+    return check_range("--speed-kmh", value_kmh, 0.0, rig.MAX_SPEED_KMH, "km/h", True) * KMH
 
 
 def write_outputs(
@@ -202,7 +204,11 @@ def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
     )
     if with_load_and_dt:
         common.add_argument(
-            "--wheel-load-n", type=float, default=20e3, metavar="N", help="wheel load, (0, 2e5] N"
+            "--wheel-load-n",
+            type=float,
+            default=20e3,
+            metavar="N",
+            help=f"wheel load, (0, {rig.MAX_WHEEL_LOAD:g}] N",
         )
         common.add_argument(
             "--dt", type=float, default=0.002, metavar="S", help="time step, (0, 0.05] s"
@@ -242,7 +248,12 @@ def register(subparsers: Any) -> None:
         "pulled (free-rolling) wheel; slip angle ramped at the steering rate, then held",
         [common],
     )
-    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.add_argument(
+        "--speed-kmh",
+        type=float,
+        default=2.0,
+        help=f"travel speed, (0, {rig.MAX_SPEED_KMH:g}] km/h",
+    )
     p.add_argument(
         "--steer-rate-deg-s", type=float, default=5.0, help="steering rate, (0, 360] deg/s"
     )
@@ -274,7 +285,12 @@ def register(subparsers: Any) -> None:
         default=0.0,
         help="time held at --slip-from first so the deflections settle, [0, 3600] s",
     )
-    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.add_argument(
+        "--speed-kmh",
+        type=float,
+        default=2.0,
+        help=f"travel speed, (0, {rig.MAX_SPEED_KMH:g}] km/h",
+    )
     p.set_defaults(func=cmd_slip_sweep)
 
     p = _add(
