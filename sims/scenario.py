@@ -40,78 +40,129 @@ class Key:
     high: float | None = None
     choices: tuple[str, ...] | None = None
     meaning: str = ""
+    #: Unit; "" takes it from the key's name (``_kmh`` km/h, ``_mm`` mm, ...), "1": none.
+    unit: str = ""
     #: A file path: relative paths in a scenario file are resolved from that file's folder.
     path: bool = False
 
 
 NUMBER = (int, float)
 
+#: Units the key names carry (longest suffix first).
+NAME_UNITS: tuple[tuple[str, str], ...] = (
+    ("_deg_s", "deg/s"),
+    ("_kmh", "km/h"),
+    ("_mm", "mm"),
+    ("_deg", "deg"),
+    ("_nm", "N m"),
+    ("_kw", "kW"),
+    ("_hz", "Hz"),
+    ("_percent", "%"),
+    ("_s", "s"),
+    ("_m", "m"),
+)
+
+
+def key_unit(key: str, spec: Key) -> str:
+    """The unit of a scenario key: its spec's, else the one its name ends in; "" for none."""
+    if spec.unit:
+        return "" if spec.unit == "1" else spec.unit
+    if spec.kind not in (NUMBER, int, list):
+        return ""
+    return next((unit for suffix, unit in NAME_UNITS if key.endswith(suffix)), "")
+
+
 #: Section -> key -> spec ("" is the top level).
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
-        "name": Key(str, "scenario"),
-        "description": Key(str, ""),
+        "name": Key(str, "scenario", meaning="the scenario's name (output folders)"),
+        "description": Key(str, "", meaning="one line on what it shows"),
         "duration_s": Key(NUMBER, 20.0, 0.01, 3600.0, meaning="simulated time"),
         "settle_s": Key(NUMBER, 2.0, 0.0, 600.0, meaning="time before the analysis window"),
         "speed_kmh": Key(NUMBER, 0.0, -40.0, MAX_SPEED_KMH, meaning="initial and target speed"),
-        "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01),
-        "footprint_samples": Key(int, 9, 1, 64, meaning="terrain samples along the footprint"),
-        "record_every": Key(int, 1, 1, 1000, meaning="record every n-th step"),
+        "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01, meaning="physics time step"),
+        "footprint_samples": Key(
+            int, 9, 1, 64, unit="1", meaning="terrain samples along the footprint"
+        ),
+        "record_every": Key(int, 1, 1, 1000, unit="1", meaning="record every n-th step"),
     },
     "tyres.front": {
         "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path", path=True),
-        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
-        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's phase"),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
         "right_phase_offset_deg": Key(
             NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
         ),
     },
     "tyres.rear": {
         "file": Key(str, "520-70R38", meaning="shipped tyre name or TOML path", path=True),
-        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
-        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0),
-        "right_phase_offset_deg": Key(NUMBER, 0.0, -360.0, 360.0),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
+        "right_phase_offset_deg": Key(
+            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
+        ),
     },
     "driver": {
         "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
-        "four_wheel_drive": Key(bool, False),
-        "front_lead": Key(NUMBER, 0.02, -0.1, 0.2),
-        "torque_max_nm": Key(NUMBER, 30000.0, 0.0, 2e5),
-        "power_max_kw": Key(NUMBER, 120.0, 1.0, 1000.0),
-        "speed_gain": Key(NUMBER, 20000.0, 0.0, 1e6, meaning="N m per m/s"),
-        "speed_integral_gain": Key(NUMBER, 8000.0, 0.0, 1e6, meaning="N m per m"),
-        "steer": Key(str, "none", choices=tuple(STEER_KINDS)),
-        "steer_time_s": Key(NUMBER, 1.0, 0.0, 3600.0),
-        "steer_angle_deg": Key(NUMBER, 0.0, -40.0, 40.0),
-        "steer_rate_deg_s": Key(NUMBER, 10.0, 0.0, 1000.0),
-        "steer_frequency_hz": Key(NUMBER, 0.5, 0.0, 10.0),
-        "steer_cycles": Key(NUMBER, 1.0, 0.0, 1000.0),
-        "lane_offset_m": Key(NUMBER, 3.5, -20.0, 20.0),
-        "lane_length_m": Key(NUMBER, 30.0, 1.0, 1000.0),
-        "lane_start_m": Key(NUMBER, 20.0, -1000.0, 10000.0),
-        "preview_s": Key(NUMBER, 0.8, 0.05, 10.0),
-        "brake_time_s": Key(NUMBER, -1.0, -1.0, 3600.0, meaning="-1: never"),
-        "brake_torque_nm": Key(NUMBER, 0.0, 0.0, 2e5, meaning="sum over all wheels"),
-        "brake_ramp_s": Key(NUMBER, 0.3, 0.0, 10.0),
-        "brake_front_share": Key(NUMBER, 0.4, 0.0, 1.0),
-        "parking_brake": Key(bool, False),
-        "parking_torque_nm": Key(NUMBER, 20000.0, 0.0, 2e5, meaning="per rear wheel"),
+        "four_wheel_drive": Key(bool, False, meaning="front axle driven through a rigid driveline"),
+        "front_lead": Key(NUMBER, 0.02, -0.1, 0.2, meaning="front axle's overspeed (4WD)"),
+        "torque_max_nm": Key(NUMBER, 30000.0, 0.0, 2e5, meaning="drive torque limit at the wheels"),
+        "power_max_kw": Key(NUMBER, 120.0, 1.0, 1000.0, meaning="drive power limit"),
+        "speed_gain": Key(
+            NUMBER, 20000.0, 0.0, 1e6, unit="N m/(m/s)", meaning="speed controller, proportional"
+        ),
+        "speed_integral_gain": Key(
+            NUMBER, 8000.0, 0.0, 1e6, unit="N m/m", meaning="speed controller, integral"
+        ),
+        "steer": Key(str, "none", choices=tuple(STEER_KINDS), meaning="steering programme"),
+        "steer_time_s": Key(NUMBER, 1.0, 0.0, 3600.0, meaning="start of the step, ramp or sine"),
+        "steer_angle_deg": Key(
+            NUMBER, 0.0, -40.0, 40.0, meaning="step or ramp final angle, sine amplitude"
+        ),
+        "steer_rate_deg_s": Key(NUMBER, 10.0, 0.0, 1000.0, meaning="ramp steering rate"),
+        "steer_frequency_hz": Key(NUMBER, 0.5, 0.0, 10.0, meaning="sine frequency"),
+        "steer_cycles": Key(NUMBER, 1.0, 0.0, 1000.0, unit="1", meaning="sine periods"),
+        "lane_offset_m": Key(
+            NUMBER, 3.5, -20.0, 20.0, meaning="lane change: lateral offset, + left"
+        ),
+        "lane_length_m": Key(NUMBER, 30.0, 1.0, 1000.0, meaning="lane change: its length"),
+        "lane_start_m": Key(NUMBER, 20.0, -1000.0, 10000.0, meaning="lane change: start at this x"),
+        "preview_s": Key(NUMBER, 0.8, 0.05, 10.0, meaning="lane change: look-ahead time"),
+        "brake_time_s": Key(NUMBER, -1.0, -1.0, 3600.0, meaning="brakes applied at; -1: never"),
+        "brake_torque_nm": Key(NUMBER, 0.0, 0.0, 2e5, meaning="brake torque, sum over all wheels"),
+        "brake_ramp_s": Key(NUMBER, 0.3, 0.0, 10.0, meaning="time the brake torque ramps in"),
+        "brake_front_share": Key(NUMBER, 0.4, 0.0, 1.0, meaning="front axle's share of it"),
+        "parking_brake": Key(bool, False, meaning="parking brake on the rear wheels"),
+        "parking_torque_nm": Key(
+            NUMBER, 20000.0, 0.0, 2e5, meaning="parking brake, per rear wheel"
+        ),
     },
     "terrain": {
-        "type": Key(str, "flat", choices=("flat", "bump", "iso8608", "profile")),
-        "grade_percent": Key(NUMBER, 0.0, -100.0, 100.0, meaning="rise over run, + uphill in x"),
-        "cross_grade_percent": Key(NUMBER, 0.0, -100.0, 100.0, meaning="+ rising to the left"),
-        "friction_scale": Key(NUMBER, 1.0, 0.0, 2.0),
-        "bump_position_m": Key(NUMBER, 20.0, -1000.0, 10000.0, meaning="leading edge"),
-        "bump_height_m": Key(NUMBER, 0.05, -1.0, 1.0),
-        "bump_length_m": Key(NUMBER, 0.5, 0.01, 100.0),
-        "bump_shape": Key(str, "cosine", choices=("cosine", "cleat")),
-        "road_class": Key(str, "C", choices=tuple("ABCDEFGH")),
-        "road_length_m": Key(NUMBER, 400.0, 10.0, 20000.0),
-        "road_seed": Key(int, 1, 0, 2**31 - 1),
-        "coherence": Key(NUMBER, 0.0, 0.0, 1.0, meaning="left/right track coherence"),
-        "road_dx_m": Key(NUMBER, 0.05, 0.005, 1.0),
-        "profile_file": Key(str, "", meaning="CSV with distance,left,right (m)", path=True),
+        "type": Key(
+            str, "flat", choices=("flat", "bump", "iso8608", "profile"), meaning="the ground"
+        ),
+        "grade_percent": Key(
+            NUMBER, 0.0, -100.0, 100.0, meaning="grade, rise over run, + uphill in x"
+        ),
+        "cross_grade_percent": Key(
+            NUMBER, 0.0, -100.0, 100.0, meaning="cross grade, + rising to the left"
+        ),
+        "friction_scale": Key(NUMBER, 1.0, 0.0, 2.0, meaning="scales both friction peaks"),
+        "bump_position_m": Key(NUMBER, 20.0, -1000.0, 10000.0, meaning="bump's leading edge, x"),
+        "bump_height_m": Key(NUMBER, 0.05, -1.0, 1.0, meaning="bump height (< 0: a dip)"),
+        "bump_length_m": Key(NUMBER, 0.5, 0.01, 100.0, meaning="bump length along x"),
+        "bump_shape": Key(str, "cosine", choices=("cosine", "cleat"), meaning="bump profile"),
+        "road_class": Key(str, "C", choices=tuple("ABCDEFGH"), meaning="ISO 8608 roughness class"),
+        "road_length_m": Key(NUMBER, 400.0, 10.0, 20000.0, meaning="ISO 8608 road length"),
+        "road_seed": Key(int, 1, 0, 2**31 - 1, unit="1", meaning="ISO 8608 random seed"),
+        "coherence": Key(NUMBER, 0.0, 0.0, 1.0, meaning="ISO 8608 left/right track coherence"),
+        "road_dx_m": Key(NUMBER, 0.05, 0.005, 1.0, meaning="ISO 8608 grid spacing"),
+        "profile_file": Key(
+            str,
+            "",
+            meaning="profile: CSV distance,left,right in m (relative: to the scenario's folder)",
+            path=True,
+        ),
     },
 }
 

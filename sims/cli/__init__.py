@@ -7,17 +7,27 @@ subparser(s) and sets ``func`` (``args -> int | None``, the exit code) with
 
 Errors: :class:`hohenheim.ParameterError`, :class:`sims.errors.UserError` and :class:`OSError`
 (output directories, input files) print ``tractor-sim: error: <message>`` to stderr and exit 2
-without a traceback; Ctrl-C exits 130.
+without a traceback; Ctrl-C exits 130. When the reader of standard output goes away
+(``tractor-sim run ... | head -1``) the rest of the output is dropped quietly and the command
+finishes its files, as command-line tools do.
+
+Help: descriptions are plain text (:func:`sims.cli.help.plain` of the module docstrings) and
+options state their defaults through :class:`sims.cli.help.Formatter`.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, TextIO
 
+import sims
 from hohenheim import ParameterError
+from sims.cli.help import Formatter
 from sims.errors import UserError
 
 PROG = "tractor-sim"
@@ -29,6 +39,7 @@ COMMAND_MODULES: list[str] = [
     "sims.cli.modes",
     "sims.cli.sweep",
     "sims.cli.render",
+    "sims.cli.keys",
 ]
 
 
@@ -37,9 +48,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Tractor dynamics on the Hohenheim Tyre Model (MuJoCo). SI units inside; "
-        "speeds on the command line in km/h.",
+        "speeds on the command line in km/h, angles in degrees (the option names say so). "
+        f"`{PROG} COMMAND --help` describes each command; `{PROG} keys` lists every scenario "
+        "key that --set accepts.",
+        formatter_class=Formatter,
     )
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    parser.add_argument(
+        "--version",
+        action="version",
+        version=f"{PROG} {sims.__version__}",
+        help="print the version",
+    )
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, help="one of:"
+    )
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers)
     return parser
@@ -56,8 +78,64 @@ def _os_error_message(err: OSError) -> str:
     return str(err)
 
 
+class _QuietWhenClosed:
+    """A text stream that drops its output once its reader has gone away (a closed pipe)
+    instead of raising :class:`BrokenPipeError` in the middle of a command."""
+
+    def __init__(self, stream: TextIO):
+        self._stream = stream
+        self.closed_by_reader = False
+
+    def _guarded(self, call: Any, *args: Any) -> Any:
+        if self.closed_by_reader:
+            return None
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            self.closed_by_reader = True
+            _silence(self._stream)
+            return None
+
+    def write(self, text: str) -> int:
+        self._guarded(self._stream.write, text)
+        return len(text)
+
+    def flush(self) -> None:
+        self._guarded(self._stream.flush)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _silence(stream: TextIO) -> None:
+    """Point ``stream``'s file descriptor at /dev/null, so the interpreter's own flush at exit
+    finds nothing to complain about."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stream.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # not a real file (a test's capture)
+        pass
+
+
+@contextmanager
+def _stdout_guarded() -> Iterator[_QuietWhenClosed]:
+    guard = _QuietWhenClosed(sys.stdout)
+    sys.stdout = guard  # type: ignore[assignment]
+    try:
+        yield guard
+        guard.flush()
+    finally:
+        sys.stdout = guard._stream
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    with _stdout_guarded():
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         parser = build_parser()
         try:
@@ -65,6 +143,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except SystemExit as exit_:  # argparse: --help (0) or a usage error (2)
             code = exit_.code
             return code if isinstance(code, int) else (0 if code is None else 2)
+        from sims.cli.progress import announce_compilation
+
+        announce_compilation()
         result = args.func(args)
         return int(result or 0)
     except (ParameterError, UserError) as err:

@@ -10,6 +10,7 @@ import argparse
 import math
 from typing import TYPE_CHECKING, Any
 
+from sims.cli.keys import ListKeysAction
 from sims.errors import UserError
 
 if TYPE_CHECKING:
@@ -44,8 +45,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, default: str | None 
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. --set speed_kmh=30 --set tyres.rear.runout_mm=3 "
-        "(units as in the key name: km/h, mm, deg, s, m)",
+        "(units as in the key name: km/h, mm, deg, s, m; repeatable; --list-keys lists them)",
     )
+    parser.add_argument("--list-keys", action=ListKeysAction)
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:

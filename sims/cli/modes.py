@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 
 from sims.cli.arguments import add_scenario_arguments
+from sims.cli.help import Formatter, command_description
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -22,13 +23,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "modes",
         help="modal analysis: frequencies, damping and shapes; critical runout speeds",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=command_description(__doc__),
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser, default="runout")
-    parser.add_argument("--out", type=Path, default=None, help="output folder (out/modes/<name>)")
     parser.add_argument(
-        "--speed-kmh", type=float, default=None, help="speed of the straight run (scenario's)"
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/modes/<scenario name>)",
+    )
+    parser.add_argument(
+        "--speed-kmh",
+        type=float,
+        default=None,
+        help="speed of the straight run, km/h (default: the scenario's speed_kmh)",
     )
     parser.set_defaults(func=run)
 

@@ -43,3 +43,34 @@ class Progress:
             self.stream.write("\n")
             self.stream.flush()
             self.drawn = False
+
+
+#: What the first run says while numba compiles (once per process, on stderr).
+COMPILING = "compiling the tyre kernel, first run only (numba caches the machine code)"
+_announcing = False
+
+
+def announce_compilation(stream: TextIO | None = None) -> None:
+    """Say :data:`COMPILING` once (on ``stream``, default stderr) when numba starts compiling.
+    numba fires its compile event only on a cold cache (no cached machine code fits), so a
+    warm run says nothing."""
+    global _announcing
+    if _announcing:
+        return
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, evt: event.Event) -> None:
+            if not self.said:
+                self.said = True
+                out = stream or sys.stderr
+                out.write(f"tractor-sim: {COMPILING}\n")
+                out.flush()
+
+        def on_end(self, evt: event.Event) -> None:
+            pass
+
+    event.register("numba:compile", Notice())
+    _announcing = True

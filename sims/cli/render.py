@@ -21,33 +21,63 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sims.cli.arguments import add_scenario_arguments, scenario_from_args
+from sims.cli.help import Formatter
 from sims.errors import UserError
 
 if TYPE_CHECKING:
     from sims.viz.renderer import RenderOptions
 
 
+RENDER_DESCRIPTION = """\
+Drive the scenario headless and write an MP4 (H.264) or, for FILE.gif, a GIF: the terrain the
+tyres see, the tyre forces as arrows at the contact points (F_x red, F_y green, F_z blue, 1 m
+per 20 kN), and a readout of time, speed and seat acceleration. --still FILE.png --still-at-s T
+saves the single frame at T s instead (or as well). OpenGL: EGL, else OSMesa (set MUJOCO_GL to
+choose). The output paths are checked before rendering starts."""
+
+VIEW_DESCRIPTION = """\
+Open MuJoCo's interactive (passive) viewer with the tyre model running in real time, force
+arrows drawn at the contact points. Needs a display (DISPLAY or WAYLAND_DISPLAY); on a headless
+machine use `tractor-sim render SCENARIO --out run.mp4`."""
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``render`` and ``view`` commands."""
     parser = subparsers.add_parser(
         "render",
-        help="render a scenario to an MP4 (or GIF) video, headless",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="render a scenario to an MP4 (or GIF) video or a PNG still, headless",
+        description=RENDER_DESCRIPTION,
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
-    parser.add_argument("--out", type=Path, default=None, help="video file, .mp4 or .gif")
-    parser.add_argument("--width", type=int, default=640, help="pixels (even; default 640)")
-    parser.add_argument("--height", type=int, default=480, help="pixels (even; default 480)")
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
-    parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="video file, .mp4 or .gif (default: none; give --out and/or --still)",
+    )
+    parser.add_argument("--width", type=int, default=640, help="pixels, even")
+    parser.add_argument("--height", type=int, default=480, help="pixels, even")
+    parser.add_argument("--fps", type=float, default=30.0, help="frames per second")
+    parser.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="simulated time, s (default: the scenario's duration_s)",
+    )
     parser.add_argument(
         "--camera",
         default="chase",
         choices=("chase", "side", "front", "wheel"),
         help="chase (behind left), side, front, or wheel (close view of --wheel)",
     )
-    parser.add_argument("--wheel", default="rl", choices=("fl", "fr", "rl", "rr"))
+    parser.add_argument(
+        "--wheel",
+        default="rl",
+        choices=("fl", "fr", "rl", "rr"),
+        help="the wheel the wheel camera looks at: front/rear, left/right",
+    )
     parser.add_argument(
         "--slow-motion",
         type=float,
@@ -58,19 +88,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-arrows", action="store_true", help="no tyre force arrows")
     parser.add_argument("--no-overlay", action="store_true", help="no text readout")
     parser.add_argument("--shadows", action="store_true", help="shadows (slower on the CPU)")
-    parser.add_argument("--still", type=Path, default=None, help="save one frame as PNG")
     parser.add_argument(
-        "--still-at-s", type=float, default=None, help="time of the still (s; default: the end)"
+        "--still", type=Path, default=None, metavar="FILE", help="save one frame as PNG"
+    )
+    parser.add_argument(
+        "--still-at-s", type=float, default=None, help="time of the still, s (default: the end)"
     )
     parser.set_defaults(func=run)
 
     view = subparsers.add_parser(
         "view",
         help="watch a scenario in MuJoCo's interactive viewer (needs a display)",
-        description="Open MuJoCo's passive viewer with the tyre model running in real time.",
+        description=VIEW_DESCRIPTION,
+        formatter_class=Formatter,
     )
     add_scenario_arguments(view)
-    view.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    view.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="simulated time, s (default: the scenario's duration_s)",
+    )
     view.add_argument("--no-arrows", action="store_true", help="no tyre force arrows")
     view.set_defaults(func=view_command)
 

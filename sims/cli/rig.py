@@ -16,6 +16,7 @@ import numpy as np
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig, shipped_tyres
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
+from sims.cli.help import Formatter
 from sims.errors import UserError
 
 DEFAULT_TYRE = "520-70R38"
@@ -190,10 +191,6 @@ def cmd_csv(args: argparse.Namespace) -> int:
 # --- registration -----------------------------------------------------------------------------
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    pass
-
-
 def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
@@ -220,7 +217,7 @@ def _add(
     subparsers: Any, name: str, help_: str, parents: list[argparse.ArgumentParser]
 ) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
-        name, help=help_, description=help_, parents=parents, formatter_class=_Formatter
+        name, help=help_, description=help_, parents=parents, formatter_class=Formatter
     )
     parser.add_argument(
         "--out",
@@ -237,9 +234,14 @@ def register(subparsers: Any) -> None:
         "rig",
         help="virtual single wheel tester (one tyre, kinematic inputs)",
         description="Virtual single wheel tester: one tyre driven by prescribed hub velocities, "
-        "spin rate and wheel load. Speeds in km/h, angles in deg; outputs in SI units.",
+        "spin rate and wheel load, as on the paper's rig. Speeds in km/h, angles in deg; outputs "
+        "in SI units. Each run writes DIR/timeseries.csv and DIR/rig.png and prints a summary; "
+        "`tractor-sim rig RIG_COMMAND --help` describes each.",
+        formatter_class=Formatter,
     )
-    rig_sub = rig_parser.add_subparsers(dest="rig_command", metavar="RIG_COMMAND", required=True)
+    rig_sub = rig_parser.add_subparsers(
+        dest="rig_command", metavar="RIG_COMMAND", required=True, help="one of:"
+    )
     common = _common_parser()
 
     p = _add(

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from sims.cli.arguments import add_scenario_arguments
+from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
 
@@ -23,15 +24,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "run",
         help="drive a scenario headless; write timeseries.csv, summary.json and plots",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=command_description(__doc__),
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
-    parser.add_argument("--out", type=Path, default=None, help="output folder (out/run/<name>)")
-    parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/run/<scenario name>)",
+    )
+    parser.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="simulated time, s (default: the scenario's duration_s)",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(
-        "--video", type=Path, default=None, help="also render an MP4 video of the run to FILE"
+        "--video",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also render an MP4 (or .gif) video of the run to FILE, after its other outputs",
     )
     parser.set_defaults(func=run)
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from sims.cli.arguments import add_scenario_arguments
+from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
 
@@ -26,14 +27,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "sweep",
         help="speed sweep for the critical velocity (resonance), batched and parallel",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=command_description(__doc__),
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
     parser.add_argument(
         "--speeds-kmh",
         default="10:60:2",
-        help="START:STOP:STEP (inclusive; START:STOP steps by 1) or a list, km/h",
+        help="START:STOP:STEP (inclusive; START:STOP steps by 1) or a list V1,V2,..., km/h",
     )
     parser.add_argument(
         "--vary",
@@ -42,15 +43,41 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="KEY=V1,V2",
         help="another grid dimension, e.g. --vary tyres.rear.runout_mm=0,2,5 (repeatable)",
     )
-    parser.add_argument("--out", type=Path, default=None, help="output folder (out/sweep/<name>)")
     parser.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="local processes (default: all)"
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/sweep/<scenario name>)",
     )
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler, tcp://HOST:PORT")
-    parser.add_argument("--batch", type=int, default=None, help="tractors per model (at most 32)")
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="local processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler, tcp://HOST:PORT (default: local processes)",
+    )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        help="tractors per model, at most 32 (default: the points spread evenly over --jobs)",
+    )
     parser.add_argument("--resume", action="store_true", help="skip points already finished")
-    parser.add_argument("--settle-s", type=float, default=None, help="override settle_s")
-    parser.add_argument("--window-s", type=float, default=None, help="analysis window, s")
+    parser.add_argument(
+        "--settle-s",
+        type=float,
+        default=None,
+        help="settling time before the window, s (default: the scenario's settle_s)",
+    )
+    parser.add_argument(
+        "--window-s",
+        type=float,
+        default=None,
+        help="analysis window after settling, s "
+        "(default: the scenario's duration_s minus settle_s)",
+    )
     parser.add_argument(
         "--no-modes", action="store_true", help="skip the modal prediction on the plot"
     )

@@ -1,0 +1,108 @@
+"""``tractor-sim keys``: every scenario key that a scenario file and ``--set`` accept.
+
+One line per key with its default, allowed range (or choices), unit and meaning, read from the
+schema (:data:`sims.scenario.SCHEMA`), so the list cannot drift from what is checked.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from sims.cli.help import Formatter, command_description
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``keys`` command."""
+    parser = subparsers.add_parser(
+        "keys",
+        help="list every scenario key (--set KEY=VALUE) with default, range, unit and meaning",
+        description=command_description(__doc__),
+        formatter_class=Formatter,
+    )
+    parser.add_argument(
+        "section",
+        nargs="?",
+        default=None,
+        help="only this section, e.g. driver or tyres.rear (default: every section)",
+    )
+    parser.set_defaults(func=run)
+
+
+def _value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def key_rows(section: str | None = None) -> list[tuple[str, str, str, str, str]]:
+    """(key, default, range, unit, meaning) of every key (of ``section``), in schema order."""
+    from sims.errors import UserError
+    from sims.scenario import SCHEMA, key_unit
+
+    if section is not None and section not in SCHEMA:
+        raise UserError(
+            f"keys {section}: unknown section; the sections: "
+            + ", ".join(s for s in SCHEMA if s)
+            + " (and '' for the top level)"
+        )
+    rows = []
+    for name, keys in SCHEMA.items():
+        if section is not None and name != section:
+            continue
+        for key, spec in keys.items():
+            if spec.choices is not None:
+                allowed = " | ".join(spec.choices)
+            elif spec.low is not None and spec.kind is int:
+                allowed = f"{int(spec.low)} to {int(spec.high)}"
+            elif spec.low is not None:
+                allowed = f"{spec.low:g} to {spec.high:g}"
+            elif spec.kind is bool:
+                allowed = "true | false"
+            else:
+                allowed = "text" if spec.kind is str else "list"
+            dotted = f"{name}.{key}" if name else key
+            rows.append((dotted, _value(spec.default), allowed, key_unit(key, spec), spec.meaning))
+    return rows
+
+
+def format_keys(rows: list[tuple[str, str, str, str, str]]) -> str:
+    """The rows as an aligned table with a header."""
+    header = ("KEY", "DEFAULT", "ALLOWED", "UNIT", "MEANING")
+    table = [header, *rows]
+    widths = [max(len(r[i]) for r in table) for i in range(4)]
+    return "\n".join(
+        "  ".join(cell.ljust(w) for cell, w in zip(r[:4], widths, strict=True)) + "  " + r[4]
+        for r in table
+    ).rstrip()
+
+
+FOOTER = (
+    "\nSet any of them in a scenario file ([section] tables) or with --set KEY=VALUE "
+    "(VALUE in TOML syntax; a bare word is text)."
+)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the keys."""
+    print(format_keys(key_rows(args.section)))
+    print(FOOTER)
+    return 0
+
+
+class ListKeysAction(argparse.Action):
+    """``--list-keys`` on the commands that take a scenario: print the keys and exit (like
+    ``--help``, before the other arguments are checked)."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs: Any):
+        kwargs.setdefault("help", "list every scenario key that --set accepts, and exit")
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: Any) -> None:
+        print(format_keys(key_rows()))
+        print(FOOTER)
+        parser.exit()
