@@ -348,6 +348,40 @@ class Scenario:
         """Initial and target speed (m/s)."""
         return float(self.values[""]["speed_kmh"]) / 3.6
 
+    def plan(self) -> str:
+        """One line on what a run of this scenario will do: duration, speed, steering, brakes,
+        terrain and runout (so that an empty file's 20 s standing still is no surprise)."""
+        top, d, t = self.values[""], self.values["driver"], self.values["terrain"]
+        speed = top["speed_kmh"]
+        parts = [f"{self.duration:g} s at {speed:g} km/h" + (" (standing)" if not speed else "")]
+        if d["speed_profile_kmh"]:
+            parts[0] += " then " + ", ".join(
+                f"{v:g} km/h at {t:g} s" for t, v in d["speed_profile_kmh"]
+            )
+        parts.append("straight" if d["steer"] == "none" else f"steering: {d['steer']}")
+        if d["brake_time_s"] >= 0 and d["brake_torque_nm"] > 0:
+            parts.append(f"braking {d['brake_torque_nm']:g} N m from {d['brake_time_s']:g} s")
+        if d["parking_brake"]:
+            parts.append("parking brake on")
+        ground = {
+            "flat": "flat ground",
+            "bump": f"a {t['bump_height_m']:g} m {t['bump_shape']} bump at x = "
+            f"{t['bump_position_m']:g} m",
+            "iso8608": f"an ISO 8608 class {t['road_class']} road",
+            "profile": f"the profile {t['profile_file']}",
+        }[t["type"]]
+        if t["grade_percent"] or t["cross_grade_percent"]:
+            ground += (
+                f", grade {t['grade_percent']:g} %, cross grade {t['cross_grade_percent']:g} %"
+            )
+        parts.append(f"on {ground}")
+        runout = [
+            f"{self.values[f'tyres.{axle}']['runout_mm']:g} mm runout on the {axle} tyres"
+            for axle in ("front", "rear")
+            if self.values[f"tyres.{axle}"]["runout_mm"]
+        ]
+        return f"{self.name}: " + ", ".join(parts + runout)
+
     def with_overrides(self, overrides: dict[str, Any] | list[str]) -> Scenario:
         """A copy with ``{"section.key": value}`` or ``["section.key=value", ...]`` applied."""
         values = copy.deepcopy(self.values)
@@ -566,5 +600,7 @@ def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) 
     data, source = read_toml(name_or_path, "sims", "scenarios", "scenario", UserError)
     from_file = Path(name_or_path).suffix == ".toml" or Path(name_or_path).is_file()
     base = Path(source).parent if from_file else None  # as read_toml tells path from name
+    if from_file and "name" not in data:  # a user's file without a name: its file name
+        data = {"name": Path(source).stem, **data}
     scenario = scenario_from_dict(data, source, base)
     return scenario.with_overrides(overrides) if overrides else scenario

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sims.cli.keys import ListKeysAction
@@ -58,6 +59,21 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if getattr(args, "duration_s", None) is not None:
         overrides.append(f"duration_s={args.duration_s}")
     return load_scenario(args.scenario, overrides)
+
+
+def check_writable(path: Path, option: str) -> Path:
+    """``path`` if a file can be written there (its folder is created); otherwise
+    :class:`UserError` naming the option and the path, before any work is done."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        existed = path.exists()
+        with path.open("ab"):
+            pass
+        if not existed:
+            path.unlink()
+    except OSError as err:
+        raise UserError(f"{option} {path}: cannot write this file ({err.strerror})") from None
+    return path
 
 
 def parse_speeds(text: str) -> list[float]:

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sims.cli.arguments import add_scenario_arguments, scenario_from_args
+from sims.cli.arguments import add_scenario_arguments, check_writable, scenario_from_args
 from sims.cli.help import Formatter
 from sims.errors import UserError
 
@@ -137,9 +137,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None and args.still is None:
         raise UserError("render: give --out FILE.mp4 (or .gif) and/or --still FILE.png")
-    for path, suffixes in ((args.out, (".mp4", ".gif")), (args.still, (".png",))):
+    for option, path, suffixes in (
+        ("--out", args.out, (".mp4", ".gif")),
+        ("--still", args.still, (".png",)),
+    ):
         if path is not None and path.suffix.lower() not in suffixes:
             raise UserError(f"{path}: the file name must end in {' or '.join(suffixes)}")
+        if path is not None:
+            check_writable(path, option)
     gl_backend()  # before MuJoCo is imported: it reads MUJOCO_GL once
     from sims.cli.progress import Progress
     from sims.viz.scenario_video import render_scenario

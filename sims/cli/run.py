@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from sims.cli.arguments import add_scenario_arguments
+from sims.cli.arguments import add_scenario_arguments, check_writable
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
@@ -77,10 +77,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("out") / "run" / scenario.name
     out.mkdir(parents=True, exist_ok=True)
-    if args.video is not None:
-        from sims.viz.scenario_video import render_scenario
-
-        render_scenario(scenario, args.video, progress=Progress("render", unit="s simulated"))
+    print(scenario.plan(), flush=True)
     sim = scenario.build()
     progress = Progress(f"{scenario.name}", unit="s simulated")
     failure: SimulationError | None = None
@@ -137,4 +134,21 @@ def run(args: argparse.Namespace) -> int:
     )
     if failure is not None:
         raise failure
+    if args.video is not None:  # last: a video that cannot be written costs no other output
+        _render_video(scenario, args.video)
     return 0
+
+
+def _render_video(scenario: Any, path: Path) -> None:
+    from sims.cli.progress import Progress
+    from sims.viz.scenario_video import render_scenario
+
+    check_writable(path, "--video")
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise UserError(f"--video {path}: the file name must end in .mp4 or .gif")
+    bar = Progress("render", unit="s simulated")
+    try:
+        render_scenario(scenario, path, progress=bar)
+    finally:
+        bar.close()
+    print(f"  wrote {path}")
