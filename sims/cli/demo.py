@@ -227,6 +227,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     out_root = Path(args.out)
+    from sims.cli.progress import announce_compilation
+
+    announce_compilation()
     try:
         out_root.mkdir(parents=True, exist_ok=True)
         for step in STEPS:
