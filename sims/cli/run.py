@@ -62,10 +62,14 @@ def _json_ready(value: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
+    no_video: UserError | None = None  # why the video cannot be made (said after the run)
     if args.video is not None:  # choose the GL backend before MuJoCo is imported
         from sims.viz.gl import gl_backend
 
-        gl_backend()
+        try:
+            gl_backend()
+        except UserError as err:
+            no_video = err
     from sims.analysis.metrics import run_summary
     from sims.cli.progress import Progress
     from sims.scenario import load_scenario
@@ -137,7 +141,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {event}")
     if failure is not None:
         raise failure
-    if args.video is not None:  # last: a video that cannot be written costs no other output
+    if args.video is not None:  # last: a video that cannot be made costs no other output
+        if no_video is not None:
+            raise UserError(f"--video {args.video}: {no_video}")
         _render_video(scenario, args.video)
     return 0
 

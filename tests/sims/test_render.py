@@ -15,8 +15,10 @@ from sims.errors import UserError
 W, H, FPS, DURATION = 160, 120, 10.0, 1.0
 
 
+@pytest.mark.needs_gl
 def test_headless_opengl_is_available() -> None:
-    """CI installs EGL and OSMesa (.ci/run); without them every render test below fails."""
+    """CI installs EGL and OSMesa (.ci/run); without them every render test below skips, naming
+    the packages (and fails on CI, where TRACTOR_SIM_REQUIRE_ALL=1)."""
     from sims.viz import gl
 
     assert gl.gl_backend() in ("egl", "osmesa")
@@ -45,6 +47,7 @@ def chase() -> np.ndarray:
     return _frames(_scenario())
 
 
+@pytest.mark.needs_gl
 def test_mp4_is_readable_with_fps_times_duration_frames(tmp_path: Path, capsys) -> None:
     import imageio.v3 as iio
 
@@ -66,6 +69,7 @@ def test_mp4_is_readable_with_fps_times_duration_frames(tmp_path: Path, capsys) 
     assert "10 frames" in capsys.readouterr().out
 
 
+@pytest.mark.needs_gl
 def test_gif_option(tmp_path: Path) -> None:
     import imageio.v3 as iio
 
@@ -78,16 +82,19 @@ def test_gif_option(tmp_path: Path) -> None:
     assert iio.imread(out, index=None).shape[0] == 5
 
 
+@pytest.mark.needs_gl
 def test_successive_frames_differ_while_moving(chase: np.ndarray) -> None:
     diffs = [np.abs(a.astype(int) - b).mean() for a, b in zip(chase[:-1], chase[1:], strict=True)]
     assert min(diffs) > 0.5, diffs
 
 
+@pytest.mark.needs_gl
 def test_renders_are_deterministic(chase: np.ndarray) -> None:
     again = _frames(_scenario())
     assert np.array_equal(chase, again)
 
 
+@pytest.mark.needs_gl
 def test_tractor_stays_centred_over_100_m() -> None:
     """The chase camera follows: the tractor's green paint stays near the image centre over
     a 100 m run (9.5 s at 40 km/h); the next test shows the ground alone has no such paint."""
@@ -107,6 +114,7 @@ def test_tractor_stays_centred_over_100_m() -> None:
         assert abs(xs.mean() - W / 2) < W / 5 and abs(ys.mean() - H / 2) < H / 4
 
 
+@pytest.mark.needs_gl
 def test_the_ground_alone_has_no_paint() -> None:
     """Negative control for the centring check: without the tractor's geoms, no paint."""
     from sims.viz.renderer import RenderOptions, TractorRenderer
@@ -125,6 +133,7 @@ def test_the_ground_alone_has_no_paint() -> None:
     assert (g[1] > 40).sum() == 0
 
 
+@pytest.mark.needs_gl
 def test_other_cameras_and_slow_motion() -> None:
     scenario = _scenario(duration_s=0.3)
     for camera in ("side", "front", "wheel"):
@@ -188,6 +197,7 @@ def test_view_without_a_display_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
     assert "needs a display" in capsys.readouterr().err
 
 
+@pytest.mark.needs_gl
 @pytest.mark.needs_tool("xvfb-run", package="xvfb")
 def test_view_runs_on_a_virtual_display(tmp_path: Path) -> None:
     """The interactive viewer on Xvfb (installed by .ci/run): it opens, steps the tyre model in
