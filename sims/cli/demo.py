@@ -23,6 +23,7 @@ from pathlib import Path
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
+from sims.cli.help import plain
 from sims.cli.rig import KMH
 from sims.errors import UserError
 
@@ -216,7 +217,7 @@ STEPS: list[Step] = [
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo steps; returns the exit code."""
     parser = argparse.ArgumentParser(
-        prog="python -m sims.cli.demo", description=__doc__.split("\n")[0]
+        prog="python -m sims.cli.demo", description=plain(__doc__.split("\n")[0])
     )
     parser.add_argument("--out", default="out", metavar="DIR", help="output root (created)")
     parser.add_argument(

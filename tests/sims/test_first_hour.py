@@ -326,3 +326,11 @@ def test_compiling_is_announced_once_on_a_cold_cache_only(tmp_path: Path) -> Non
 
 def _root() -> str:
     return str(Path(__file__).resolve().parents[2])
+
+
+def test_plain_unwraps_rest_but_keeps_arithmetic() -> None:
+    from sims.cli.help import plain
+
+    text = ":class:`~sims.errors.UserError`, :data:`sims.coupling.COLUMNS`, ``tractor-sim run``"
+    assert plain(text) == "UserError, sims.coupling.COLUMNS, tractor-sim run"
+    assert plain("v = 2*pi*r_dyn*f, **bold**") == "v = 2*pi*r_dyn*f, bold"
