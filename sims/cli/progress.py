@@ -8,8 +8,12 @@ tests stay quiet.
 
 from __future__ import annotations
 
+import atexit
+import os
 import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import TextIO
 
 #: Least wall time (s) between two plain progress lines when stderr is not a terminal.
@@ -95,19 +99,35 @@ class Progress:
             self.drawn = False
 
 
-#: What the first run says while numba compiles (once per process, on stderr).
+#: What the first run says while numba compiles (once per command, on stderr).
 COMPILING = "compiling the tyre kernel, first run only (numba caches the machine code)"
 _announcing = False
 
 
+def _first_to_say(token: Path) -> bool:
+    """True for the first process (of a command and its forked workers) to claim ``token``."""
+    try:
+        os.close(os.open(token, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    except OSError:  # no temporary folder to coordinate in: say it anyway
+        return True
+    return True
+
+
 def announce_compilation(stream: TextIO | None = None) -> None:
     """Say :data:`COMPILING` once (on ``stream``, default stderr) when numba starts compiling.
+
     numba fires its compile event only on a cold cache (no cached machine code fits), so a
-    warm run says nothing."""
+    warm run says nothing. Worker processes forked by a sweep inherit the listener; a token
+    file claimed by the first of them keeps the notice to one line per command."""
     global _announcing
     if _announcing:
         return
     from numba.core import event
+
+    token = Path(tempfile.gettempdir()) / f"tractor-sim-compiling-{os.getpid()}"
+    atexit.register(lambda: token.unlink(missing_ok=True))
 
     class Notice(event.Listener):
         said = False
@@ -115,9 +135,10 @@ def announce_compilation(stream: TextIO | None = None) -> None:
         def on_start(self, evt: event.Event) -> None:
             if not self.said:
                 self.said = True
-                out = stream or sys.stderr
-                out.write(f"tractor-sim: {COMPILING}\n")
-                out.flush()
+                if _first_to_say(token):
+                    out = stream or sys.stderr
+                    out.write(f"tractor-sim: {COMPILING}\n")
+                    out.flush()
 
         def on_end(self, evt: event.Event) -> None:
             pass

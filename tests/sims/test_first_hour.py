@@ -304,10 +304,23 @@ def test_compiling_is_announced_once_on_a_cold_cache_only(tmp_path: Path) -> Non
             """
         )
     )
-    script = (
-        "from sims.cli.progress import announce_compilation\n"
-        "announce_compilation()\nannounce_compilation()\n"
-        "import kernels\nassert kernels.two(1) == 4\n"
+    script = textwrap.dedent(
+        """
+        import multiprocessing
+        from sims.cli.progress import announce_compilation
+        announce_compilation()
+        announce_compilation()
+        import kernels
+        # two forked workers compile at once (a sweep's --jobs 2), then the parent itself
+        workers = [multiprocessing.get_context("fork").Process(target=kernels.two, args=(1,))
+                   for _ in range(2)]
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+            assert w.exitcode == 0
+        assert kernels.two(1) == 4
+        """
     )
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": f"{tmp_path}:{_root()}"}
 
@@ -320,7 +333,7 @@ def test_compiling_is_announced_once_on_a_cold_cache_only(tmp_path: Path) -> Non
 
     from sims.cli.progress import COMPILING
 
-    assert stderr().count(COMPILING) == 1  # cold: two functions compiled, said once
+    assert stderr().count(COMPILING) == 1  # cold: compiled in three processes, said once
     assert COMPILING not in stderr()  # warm: loaded from the cache, nothing said
 
 
