@@ -39,6 +39,7 @@ COMMAND_MODULES: list[str] = [
     "sims.cli.modes",
     "sims.cli.sweep",
     "sims.cli.render",
+    "sims.cli.fit",
     "sims.cli.keys",
 ]
 

@@ -42,7 +42,7 @@ def _error_line(capsys: pytest.CaptureFixture) -> str:
 
 
 @pytest.mark.parametrize("content", list(NOT_UTF8), ids=list(NOT_UTF8))
-@pytest.mark.parametrize("kind", ["scenario", "tyre", "measurement", "profile"])
+@pytest.mark.parametrize("kind", ["scenario", "tyre", "measurement", "fit", "profile"])
 def test_a_file_that_is_not_utf8_is_a_one_line_error(
     kind: str, content: str, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
@@ -55,6 +55,8 @@ def test_a_file_that_is_not_utf8_is_a_one_line_error(
         argv = ["rig", "steer-ramp", "--tyre", str(bad), "--out", out]
     elif kind == "measurement":
         argv = ["rig", "csv", str(bad), "--out", out]
+    elif kind == "fit":
+        argv = ["fit", str(bad), "--out", out]
     else:
         argv = ["run", "bump", "--set", "terrain.type=profile"]
         argv += ["--set", f"terrain.profile_file={bad}", "--out", out]
