@@ -17,7 +17,7 @@ import copy
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,49 +27,12 @@ from hohenheim.rig import MAX_SPEED_KMH
 from sims import terrain as terrain_mod
 from sims.driver import STEER_KINDS, DriverConfig
 from sims.errors import UserError
+from sims.schema import NUMBER, Key, check_value, key_unit
 from sims.simulation import Simulation, TractorSetup
+from sims.tractor_config import SCHEMA as TRACTOR_SCHEMA
+from sims.tractor_config import TractorConfig, load_tractor
 
-
-@dataclass(frozen=True)
-class Key:
-    """One scenario key: its type, allowed range or choices, default and meaning."""
-
-    kind: type | tuple[type, ...]
-    default: Any
-    low: float | None = None
-    high: float | None = None
-    choices: tuple[str, ...] | None = None
-    meaning: str = ""
-    #: Unit; "" takes it from the key's name (``_kmh`` km/h, ``_mm`` mm, ...), "1": none.
-    unit: str = ""
-    #: A file path: relative paths in a scenario file are resolved from that file's folder.
-    path: bool = False
-
-
-NUMBER = (int, float)
-
-#: Units the key names carry (longest suffix first).
-NAME_UNITS: tuple[tuple[str, str], ...] = (
-    ("_deg_s", "deg/s"),
-    ("_kmh", "km/h"),
-    ("_mm", "mm"),
-    ("_deg", "deg"),
-    ("_nm", "N m"),
-    ("_kw", "kW"),
-    ("_hz", "Hz"),
-    ("_percent", "%"),
-    ("_s", "s"),
-    ("_m", "m"),
-)
-
-
-def key_unit(key: str, spec: Key) -> str:
-    """The unit of a scenario key: its spec's, else the one its name ends in; "" for none."""
-    if spec.unit:
-        return "" if spec.unit == "1" else spec.unit
-    if spec.kind not in (NUMBER, int, list):
-        return ""
-    return next((unit for suffix, unit in NAME_UNITS if key.endswith(suffix)), "")
+__all__ = ["SCHEMA", "Key", "NUMBER", "Scenario", "key_unit", "load_scenario", "parse_override"]
 
 
 #: Section -> key -> spec ("" is the top level).
@@ -85,6 +48,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             int, 9, 1, 64, unit="1", meaning="terrain samples along the footprint"
         ),
         "record_every": Key(int, 1, 1, 1000, unit="1", meaning="record every n-th step"),
+        "tractor": Key(str, "standard", meaning="shipped tractor name or TOML path", path=True),
     },
     "tyres.front": {
         "file": Key(str, "420-70R28", meaning="shipped tyre name or TOML path", path=True),
@@ -167,6 +131,17 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 
 
+#: The tractor's parts as sections ``tractor.<part>``: ``--set tractor.implement.mass_kg=1200``
+#: (or a ``[tractor.implement]`` table) overrides the tractor file's value; None keeps it.
+SCHEMA.update(
+    {
+        f"tractor.{part}": {key: replace(spec, default=None) for key, spec in keys.items()}
+        for part, keys in TRACTOR_SCHEMA.items()
+        if part
+    }
+)
+
+
 def _check_speed_profile(where: str, value: list[Any]) -> list[list[float]]:
     """``[[t_s, v_kmh], ...]``: times in the range of ``duration_s``, increasing; speeds in the
     range of ``speed_kmh`` (one source of both ranges: :data:`SCHEMA`)."""
@@ -205,25 +180,11 @@ STRUCTURED_CHECKS = {("driver", "speed_profile_kmh"): _check_speed_profile}
 
 
 def _check(source: str, section: str, key: str, value: Any) -> Any:
-    spec = SCHEMA[section][key]
     where = f"{source}: {section + '.' if section else ''}{key}"
-    if spec.kind is bool:
-        if not isinstance(value, bool):
-            raise UserError(f"{where} = {value!r}: must be true or false")
-        return value
-    if isinstance(value, bool) or not isinstance(value, spec.kind):
-        kind = "a number" if spec.kind == NUMBER else spec.kind.__name__
-        raise UserError(f"{where} = {value!r}: must be {kind}")
+    value = check_value(SCHEMA[section][key], where, value)
     if (section, key) in STRUCTURED_CHECKS:
         return STRUCTURED_CHECKS[section, key](where, value)
-    if spec.choices is not None and value not in spec.choices:
-        raise UserError(f"{where} = {value!r}: allowed {', '.join(spec.choices)}")
-    if spec.low is not None and not (spec.low <= value <= spec.high):
-        raise UserError(
-            f"{where} = {value!r}: out of range; allowed {spec.low:g} to {spec.high:g}"
-            + (f" ({spec.meaning})" if spec.meaning else "")
-        )
-    return float(value) if spec.kind == NUMBER else value
+    return value
 
 
 def _subsections(key: str) -> list[str]:
@@ -524,9 +485,25 @@ class Scenario:
                 f" raise {fix}"
             )
 
+    def tractor(self) -> TractorConfig:
+        """The tractor configuration: the ``tractor`` file with the ``tractor.<part>`` keys
+        given in the scenario or by ``--set`` applied. (A relative path in a scenario file was
+        resolved from the file's folder when it was read.)"""
+        changes = {
+            section.split(".", 1)[1]: {k: v for k, v in keys.items() if v is not None}
+            for section, keys in self.values.items()
+            if section.startswith("tractor.")
+        }
+        try:
+            return load_tractor(self.values[""]["tractor"], {k: v for k, v in changes.items() if v})
+        except UserError as err:
+            raise UserError(f"{self.source}: tractor: {err}") from None
+
     def setup(self) -> TractorSetup:
         """The tractor of this scenario."""
-        return TractorSetup(self.tyres(), self.driver(), initial_speed=self.speed)
+        return TractorSetup(
+            self.tyres(), self.driver(), initial_speed=self.speed, tractor=self.tractor()
+        )
 
     def build(self, copies: int = 1, compiled: bool = True) -> Simulation:
         """The simulation: ``copies`` identical tractors in one model (each its own lane)."""

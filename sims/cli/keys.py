@@ -30,6 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _value(value: Any) -> str:
+    if value is None:  # tractor.<part> keys: the tractor file's value unless set
+        return "(tractor's)"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
