@@ -89,18 +89,29 @@ def test_the_readme_has_its_commands() -> None:
         assert any(predicate(shlex.split(c)) for c in COMMANDS), reason
 
 
+def _not_run(command: str) -> bool:
+    return any(predicate(shlex.split(command)) for predicate, _ in NOT_RUN)
+
+
+#: The README commands run here: all but those of :data:`NOT_RUN` (which are not collected, so
+#: the suite skips nothing; the test above checks that each exception still names a command).
+RUN = [(i, c) for i, c in enumerate(COMMANDS) if not _not_run(c)]
+
+
+def test_only_the_listed_commands_are_left_out() -> None:
+    left_out = [c for c in COMMANDS if _not_run(c)]
+    assert len(left_out) == len(NOT_RUN), left_out  # one README command per exception
+
+
 @pytest.mark.parametrize(
     "command",
-    COMMANDS,
-    ids=[f"{i:02d}-{' '.join(shlex.split(c)[:3])}" for i, c in enumerate(COMMANDS)],
+    [c for _, c in RUN],
+    ids=[f"{i:02d}-{' '.join(shlex.split(c)[:3])}" for i, c in RUN],
 )
 def test_readme_command_runs_as_written(
     command: str, clone: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
     argv = shlex.split(command)
-    for predicate, reason in NOT_RUN:
-        if predicate(argv):
-            pytest.skip(reason)
     from sims.cli import main
 
     monkeypatch.chdir(clone)
