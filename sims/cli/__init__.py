@@ -27,6 +27,7 @@ from typing import Any, TextIO
 
 import sims
 from hohenheim import ParameterError
+from sims.cli.arguments import join_negative_values
 from sims.cli.help import Formatter
 from sims.errors import UserError
 
@@ -44,9 +45,20 @@ COMMAND_MODULES: list[str] = [
 ]
 
 
+class Parser(argparse.ArgumentParser):
+    """The top-level parser: takes negative number lists as option values
+    (``--speeds-kmh -10,0,10``, see :func:`sims.cli.arguments.join_negative_values`)."""
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        words = sys.argv[1:] if args is None else args
+        return super().parse_known_args(join_negative_values(words), namespace)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every command of :data:`COMMAND_MODULES` registered."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog=PROG,
         description="Tractor dynamics on the Hohenheim Tyre Model (MuJoCo). SI units inside; "
         "speeds on the command line in km/h, angles in degrees (the option names say so). "

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -162,11 +163,21 @@ def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[A
 _NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,:eE+-]*$")
 
 
-def accept_negative_values(parser: argparse.ArgumentParser) -> None:
-    """Let ``parser`` take ``--speeds-kmh -10,0,10`` (a negative list) without ``=``.
-
-    argparse reads an argument that starts with ``-`` as an option unless it is a plain
-    negative number; this widens its rule to lists and ranges of numbers (the parser has no
-    option that looks like a number, so nothing else changes).
-    """
-    parser._negative_number_matcher = _NEGATIVE_VALUE  # argparse's own hook for this rule
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with every option followed by a negative number list joined to it
+    (``--speeds-kmh -10,0,10`` -> ``--speeds-kmh=-10,0,10``), so argparse, which reads a word
+    that starts with ``-`` as an option unless it is one plain number, takes it as the value
+    (none of the project's options looks like a number, so nothing else changes)."""
+    out: list[str] = []
+    words = list(argv)
+    i = 0
+    while i < len(words):
+        word = words[i]
+        following = words[i + 1] if i + 1 < len(words) else ""
+        if word.startswith("--") and "=" not in word and _NEGATIVE_VALUE.match(following):
+            out.append(f"{word}={following}")
+            i += 2
+        else:
+            out.append(word)
+            i += 1
+    return out

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sims.cli.arguments import accept_negative_values, add_scenario_arguments
+from sims.cli.arguments import add_scenario_arguments
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
@@ -35,7 +35,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
-    accept_negative_values(parser)
     parser.add_argument(
         "--speeds-kmh",
         default="10:60:2",
