@@ -24,6 +24,40 @@ class Key:
     high: float | None = None
     choices: tuple[str, ...] | None = None
     meaning: str = ""
+    #: Unit; "" takes it from the key's name (``_kmh`` km/h, ``_mm`` mm, ...), "1": none.
+    unit: str = ""
+    #: A file path: relative paths in a scenario file are resolved from that file's folder.
+    path: bool = False
+
+
+#: Units the key names carry (the longest suffix first).
+NAME_UNITS: tuple[tuple[str, str], ...] = (
+    ("_nms_per_rad", "N m s/rad"),
+    ("_nm_per_rad", "N m/rad"),
+    ("_ns_per_m", "N s/m"),
+    ("_n_per_m", "N/m"),
+    ("_deg_s", "deg/s"),
+    ("_kgm2", "kg m^2"),
+    ("_kmh", "km/h"),
+    ("_kg", "kg"),
+    ("_mm", "mm"),
+    ("_deg", "deg"),
+    ("_nm", "N m"),
+    ("_kw", "kW"),
+    ("_hz", "Hz"),
+    ("_percent", "%"),
+    ("_s", "s"),
+    ("_m", "m"),
+)
+
+
+def key_unit(key: str, spec: Key) -> str:
+    """The unit of key ``key``: its spec's, else the one its name ends in; "" for none."""
+    if spec.unit:
+        return "" if spec.unit == "1" else spec.unit
+    if spec.kind not in (NUMBER, int, list):
+        return ""
+    return next((unit for suffix, unit in NAME_UNITS if key.endswith(suffix)), "")
 
 
 def check_value(spec: Key, where: str, value: Any) -> Any:

@@ -39,8 +39,10 @@ from sims.schema import NUMBER, Key, check_value
 #: Part -> key -> spec ("" is the top level). Defaults are the standard tractor (no parts).
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
-        "name": Key(str, "standard"),
-        "description": Key(str, "the standard tractor of models/tractor.xml"),
+        "name": Key(str, "standard", meaning="the tractor's name"),
+        "description": Key(
+            str, "the standard tractor of models/tractor.xml", meaning="one line on what it is"
+        ),
     },
     "ballast": {
         "front_mass_kg": Key(NUMBER, 0.0, 0.0, 3000.0, meaning="front weights, 0: none"),
@@ -51,7 +53,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "implement": {
         "mass_kg": Key(NUMBER, 0.0, 0.0, 5000.0, meaning="mounted implement, 0: none"),
-        "com_behind_rear_axle_m": Key(NUMBER, 1.6, 0.3, 5.0),
+        "com_behind_rear_axle_m": Key(
+            NUMBER, 1.6, 0.3, 5.0, meaning="its COM behind the rear axle"
+        ),
         "com_height_m": Key(NUMBER, 0.9, 0.1, 3.0, meaning="as built"),
         "pitch_inertia_kgm2": Key(NUMBER, 700.0, 1.0, 50000.0, meaning="about its COM"),
         "roll_inertia_kgm2": Key(NUMBER, 300.0, 1.0, 50000.0, meaning="about its COM"),
@@ -60,24 +64,30 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "hitch": {
         "pivot_behind_rear_axle_m": Key(NUMBER, 1.0, 0.2, 3.0, meaning="lower link points"),
         "pivot_height_m": Key(NUMBER, 0.6, 0.1, 2.0, meaning="as built"),
-        "compliance": Key(str, "rigid", choices=("rigid", "lift_arm")),
+        "compliance": Key(
+            str, "rigid", choices=("rigid", "lift_arm"), meaning="rigid, or a lift-arm spring"
+        ),
         "stiffness_nm_per_rad": Key(NUMBER, 5e5, 1e3, 1e9, meaning="lift-arm pitch stiffness"),
-        "damping_nms_per_rad": Key(NUMBER, 2e3, 0.0, 1e7),
-        "ride_control": Key(bool, False),
-        "ride_control_gain_nms_per_rad": Key(NUMBER, 4e4, 0.0, 1e6),
+        "damping_nms_per_rad": Key(NUMBER, 2e3, 0.0, 1e7, meaning="lift-arm pitch damping"),
+        "ride_control": Key(bool, False, meaning="active hitch damping (ride control)"),
+        "ride_control_gain_nms_per_rad": Key(
+            NUMBER, 4e4, 0.0, 1e6, meaning="ride control: torque per pitch rate"
+        ),
         "ride_control_limit_nm": Key(NUMBER, 2e4, 0.0, 1e6, meaning="hitch actuator torque"),
     },
     "front_suspension": {
-        "type": Key(str, "none", choices=("none", "spring_damper")),
+        "type": Key(
+            str, "none", choices=("none", "spring_damper"), meaning="front axle suspension"
+        ),
         "stiffness_n_per_m": Key(NUMBER, 2.9e5, 1e4, 1e8, meaning="whole axle"),
-        "damping_ns_per_m": Key(NUMBER, 1.5e4, 0.0, 1e6),
+        "damping_ns_per_m": Key(NUMBER, 1.5e4, 0.0, 1e6, meaning="whole axle"),
         "travel_m": Key(NUMBER, 0.05, 0.005, 0.3, meaning="each way from the static position"),
     },
     "seat": {
-        "type": Key(str, "rigid", choices=("rigid", "suspended")),
+        "type": Key(str, "rigid", choices=("rigid", "suspended"), meaning="seat mounting"),
         "mass_kg": Key(NUMBER, 100.0, 10.0, 300.0, meaning="driver and seat, sprung"),
-        "stiffness_n_per_m": Key(NUMBER, 8.9e3, 100.0, 1e7),
-        "damping_ns_per_m": Key(NUMBER, 470.0, 0.0, 1e5),
+        "stiffness_n_per_m": Key(NUMBER, 8.9e3, 100.0, 1e7, meaning="seat suspension stiffness"),
+        "damping_ns_per_m": Key(NUMBER, 470.0, 0.0, 1e5, meaning="seat suspension damping"),
         "travel_m": Key(NUMBER, 0.05, 0.005, 0.3, meaning="each way from the static position"),
     },
 }

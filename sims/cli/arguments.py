@@ -9,8 +9,11 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from sims.cli.keys import ListKeysAction
 from sims.errors import UserError
 
 if TYPE_CHECKING:
@@ -45,8 +48,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, default: str | None 
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. --set speed_kmh=30 --set tyres.rear.runout_mm=3 "
-        "(units as in the key name: km/h, mm, deg, s, m)",
+        "(units as in the key name: km/h, mm, deg, s, m; repeatable; --list-keys lists them)",
     )
+    parser.add_argument("--list-keys", action=ListKeysAction)
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -57,6 +61,21 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if getattr(args, "duration_s", None) is not None:
         overrides.append(f"duration_s={args.duration_s}")
     return load_scenario(args.scenario, overrides)
+
+
+def check_writable(path: Path, option: str) -> Path:
+    """``path`` if a file can be written there (its folder is created); otherwise
+    :class:`UserError` naming the option and the path, before any work is done."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        existed = path.exists()
+        with path.open("ab"):
+            pass
+        if not existed:
+            path.unlink()
+    except OSError as err:
+        raise UserError(f"{option} {path}: cannot write this file ({err.strerror})") from None
+    return path
 
 
 def parse_speeds(text: str) -> list[float]:
@@ -144,11 +163,21 @@ def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[A
 _NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,:eE+-]*$")
 
 
-def accept_negative_values(parser: argparse.ArgumentParser) -> None:
-    """Let ``parser`` take ``--speeds-kmh -10,0,10`` (a negative list) without ``=``.
-
-    argparse reads an argument that starts with ``-`` as an option unless it is a plain
-    negative number; this widens its rule to lists and ranges of numbers (the parser has no
-    option that looks like a number, so nothing else changes).
-    """
-    parser._negative_number_matcher = _NEGATIVE_VALUE  # argparse's own hook for this rule
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with every option followed by a negative number list joined to it
+    (``--speeds-kmh -10,0,10`` -> ``--speeds-kmh=-10,0,10``), so argparse, which reads a word
+    that starts with ``-`` as an option unless it is one plain number, takes it as the value
+    (none of the project's options looks like a number, so nothing else changes)."""
+    out: list[str] = []
+    words = list(argv)
+    i = 0
+    while i < len(words):
+        word = words[i]
+        following = words[i + 1] if i + 1 < len(words) else ""
+        if word.startswith("--") and "=" not in word and _NEGATIVE_VALUE.match(following):
+            out.append(f"{word}={following}")
+            i += 2
+        else:
+            out.append(word)
+            i += 1
+    return out

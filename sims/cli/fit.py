@@ -33,6 +33,7 @@ from hohenheim.fit.report import (
     write_json,
 )
 from hohenheim.fit.tyre_file import write_fitted
+from sims.cli.help import Formatter
 from sims.cli.rig import DEFAULT_TYRE, KMH, load_tyre_option
 from sims.errors import UserError
 
@@ -161,7 +162,7 @@ def register(subparsers: Any) -> None:
         "through the rig's kernel), or with --predict check a tyre file on held-out files. "
         "Horizontal files: t,v_x,v_y,omega,F_z and the measured F_x and/or F_y; vertical "
         "files: t, deflection or hub_height, F_z and optionally phi. SI units throughout.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=Formatter,
     )
     parser.add_argument("files", nargs="+", metavar="DATA.csv", help="measurement files")
     parser.add_argument(

@@ -18,7 +18,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from sims.cli.arguments import add_scenario_arguments
+from sims.cli.arguments import add_scenario_arguments, check_writable
+from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
 
@@ -27,12 +28,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "run",
         help="drive a scenario headless; write timeseries.csv, summary.json and plots",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=command_description(__doc__),
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
-    parser.add_argument("--out", type=Path, default=None, help="output folder (out/run/<name>)")
-    parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/run/<scenario name>)",
+    )
+    parser.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="simulated time, s (default: the scenario's duration_s)",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(
         "--format",
@@ -41,7 +53,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="time-series file format (default csv: timeseries.csv; parquet: timeseries.parquet)",
     )
     parser.add_argument(
-        "--video", type=Path, default=None, help="also render an MP4 video of the run to FILE"
+        "--video",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also render an MP4 (or .gif) video of the run to FILE, after its other outputs",
     )
     parser.set_defaults(func=run)
 
@@ -56,10 +72,14 @@ def _json_ready(value: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
+    no_video: UserError | None = None  # why the video cannot be made (said after the run)
     if args.video is not None:  # choose the GL backend before MuJoCo is imported
         from sims.viz.gl import gl_backend
 
-        gl_backend()
+        try:
+            gl_backend()
+        except UserError as err:
+            no_video = err
     from sims.analysis.metrics import RunMeasures
     from sims.cli.progress import Progress
     from sims.coupling import UNITS
@@ -73,10 +93,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("out") / "run" / scenario.name
     out.mkdir(parents=True, exist_ok=True)
-    if args.video is not None:
-        from sims.viz.scenario_video import render_scenario
-
-        render_scenario(scenario, args.video, progress=Progress("render", unit="s simulated"))
+    print(scenario.plan(), flush=True)
     sim = scenario.build()
     (out / SUMMARY_NAME).unlink(missing_ok=True)  # written again when the run is done
     series_path = out / f"timeseries.{args.format}"
@@ -164,4 +181,23 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {event}")
     if failure is not None:
         raise failure
+    if args.video is not None:  # last: a video that cannot be made costs no other output
+        if no_video is not None:
+            raise UserError(f"--video {args.video}: {no_video}")
+        _render_video(scenario, args.video)
     return 0
+
+
+def _render_video(scenario: Any, path: Path) -> None:
+    from sims.cli.progress import Progress
+    from sims.viz.scenario_video import render_scenario
+
+    check_writable(path, "--video")
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise UserError(f"--video {path}: the file name must end in .mp4 or .gif")
+    bar = Progress("render", unit="s simulated")
+    try:
+        render_scenario(scenario, path, progress=bar)
+    finally:
+        bar.close()
+    print(f"  wrote {path}")
