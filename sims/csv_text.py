@@ -25,7 +25,6 @@ _POWERS = np.array([10.0**k for k in range(23)])  # exact in float64
 _TEN_FIRST = -330
 _TEN_LAST = 309
 _TEN = np.array([float(f"1e{k}") for k in range(_TEN_FIRST, _TEN_LAST)])  # correctly rounded
-_INT_POWERS = np.array([10**k for k in range(10)], dtype=np.int64)
 _LOW = 10**8
 _HIGH = 10**9
 
@@ -52,6 +51,17 @@ def _digits(buf: np.ndarray, pos: int, value: int, width: int) -> int:
         buf[pos + i] = np.uint8(48 + (v - q * ten))
         v = q
     return pos + width
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _point_after(buf: np.ndarray, pos: int, digits: int, n: int, lead: int) -> int:
+    """The ``n`` digits of ``digits`` with a decimal point after the first ``lead``: written
+    one place to the right, then the leading ones moved back (no division by a variable)."""
+    _digits(buf, pos + 1, digits, n)
+    for i in range(lead):
+        buf[pos + i] = buf[pos + 1 + i]
+    buf[pos + lead] = 46  # .
+    return pos + n + 1
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -96,22 +106,17 @@ def format_value(x: float, buf: np.ndarray, pos: int) -> int:
                     buf[pos] = 48
                     pos += 1
                 return pos
-            fraction = n - e - 1
-            scale = _INT_POWERS[fraction]
-            pos = _digits(buf, pos, digits // scale, e + 1)
-            buf[pos] = 46  # .
-            return _digits(buf, pos + 1, digits % scale, fraction)
+            return _point_after(buf, pos, digits, n, e + 1)
         buf[pos], buf[pos + 1] = 48, 46  # 0.
         pos += 2
         for _ in range(-e - 1):
             buf[pos] = 48
             pos += 1
         return _digits(buf, pos, digits, n)
-    scale = _INT_POWERS[n - 1]
-    pos = _digits(buf, pos, digits // scale, 1)
     if n > 1:
-        buf[pos] = 46
-        pos = _digits(buf, pos + 1, digits % scale, n - 1)
+        pos = _point_after(buf, pos, digits, n, 1)
+    else:
+        pos = _digits(buf, pos, digits, 1)
     buf[pos] = 101  # e
     buf[pos + 1] = 45 if e < 0 else 43
     exponent = abs(e)
