@@ -1,8 +1,10 @@
 """Tyre kernel time per step: numba-compiled ``step_wheels`` versus the same equations as
-plain Python (``step_wheels.py_func`` inside :func:`hohenheim.kernel.plain_python`).
+plain Python (``step_wheels.py_func`` inside :func:`hohenheim.kernel.plain_python`), and the
+constant-parameter tyres versus the shipped ones with their tables over wheel load and
+inflation pressure interpolated every step (:func:`hohenheim.conditions.step_wheels`).
 
 Inputs are realistic rolling states (10-40 km/h, a few percent slip, small slip angles,
-15-30 kN loads, both shipped tyres), with the deflections settled first. Both variants are
+15-30 kN loads, both shipped tyres), with the deflections settled first. All variants are
 measured side by side: batches interleaved over the repeats, medians reported.
 """
 
@@ -14,20 +16,25 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hohenheim import kernel, load_tyre, pack_params
+from hohenheim import conditions, kernel, load_tyre, pack_params
 
-TITLE = "tyre kernel: step_wheels per physics step, numba vs plain Python"
+TITLE = "tyre kernel: step_wheels per physics step, numba vs plain Python, constant vs tables"
 DT = 0.002  # s
 WHEEL_COUNTS = (4, 128)
 REPEATS = 15
 BATCH_SECONDS = 0.02  # target duration of one timed batch
 
 
-def rolling_problem(n: int, seed: int = 0) -> tuple[np.ndarray, ...]:
-    """Packed ``params, tables, inputs, state, out`` for ``n`` wheels rolling on a road."""
+def rolling_problem(n: int, seed: int = 0, tabulated: bool = False) -> tuple:
+    """Packed ``params, tables, inputs, state, out, bank`` for ``n`` wheels rolling on a road;
+    ``tabulated``: the shipped tyres with their tables (else constant at the operating point)."""
     rng = np.random.default_rng(seed)
     tyres = [load_tyre("520-70R38"), load_tyre("420-70R28")]
-    params, tables = pack_params([tyres[i % 2] for i in range(n)])
+    if not tabulated:
+        tyres = [t.without_tables() for t in tyres]
+    wheels = [tyres[i % 2] for i in range(n)]
+    params, tables = pack_params(wheels)
+    bank = conditions.OperatingTables(wheels).bundle()
     speed = rng.uniform(10.0, 40.0, n) / 3.6  # m/s
     slip = rng.uniform(-0.03, 0.08, n)
     angle = np.radians(rng.uniform(-3.0, 3.0, n))
@@ -41,46 +48,55 @@ def rolling_problem(n: int, seed: int = 0) -> tuple[np.ndarray, ...]:
     state = np.zeros((n, kernel.N_STATES))
     out = np.zeros((n, kernel.N_OUTPUTS))
     for _ in range(1000):  # settle the deflections (2 s)
-        kernel.step_wheels(params, tables, inputs, state, DT, out)
-    return params, tables, inputs, state, out
+        conditions.step_wheels(params, tables, bank, inputs, state, DT, out)
+    return params, tables, inputs, state, out, bank
 
 
-def _batch(step: Callable[..., None], problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _batch(step: Callable[..., None], problem: tuple, steps: int) -> float:
     """Seconds per step over ``steps`` calls."""
-    params, tables, inputs, state, out = problem
+    params, tables, inputs, state, out, _ = problem
     start = time.perf_counter()
     for _ in range(steps):
         step(params, tables, inputs, state, DT, out)
     return (time.perf_counter() - start) / steps
 
 
-def _compiled(problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _compiled(problem: tuple, steps: int) -> float:
     return _batch(kernel.step_wheels, problem, steps)
+
+
+def _with_tables(problem: tuple, steps: int) -> float:
+    """The shipped tyres: every tabulated parameter interpolated at the wheel load first."""
+    params, tables, inputs, state, out, bank = problem
+    start = time.perf_counter()
+    for _ in range(steps):
+        conditions.step_wheels(params, tables, bank, inputs, state, DT, out)
+    return (time.perf_counter() - start) / steps
 
 
 #: The uncompiled body of step_wheels (inside plain_python() the module name points to it).
 _STEP_WHEELS_PY = kernel.step_wheels.py_func
 
 
-def _python(problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _python(problem: tuple, steps: int) -> float:
     with kernel.plain_python():
         return _batch(_STEP_WHEELS_PY, problem, steps)
 
 
 def run() -> None:
     """Print the table of times (us per step) and ratios."""
-    variants = {"numba": _compiled, "python": _python}
-    problems = {n: rolling_problem(n) for n in WHEEL_COUNTS}
+    variants = {"numba": _compiled, "tables": _with_tables, "python": _python}
+    problems = {
+        (name, n): rolling_problem(n, tabulated=name == "tables")
+        for name in variants
+        for n in WHEEL_COUNTS
+    }
     # Calibrate batch sizes (also warms up both paths).
     steps: dict[tuple[str, int], int] = {}
-    for n, problem in problems.items():
-        for name, fn in variants.items():
-            per_step = fn(problem, 3)
-            steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
-    # Each variant gets its own copy of the state, so both see the same settled inputs.
-    own = {
-        (name, n): tuple(a.copy() for a in problems[n]) for name in variants for n in WHEEL_COUNTS
-    }
+    for (name, n), problem in problems.items():
+        per_step = variants[name](problem, 3)
+        steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
+    own = problems
     samples: dict[tuple[str, int], list[float]] = {key: [] for key in own}
     for _ in range(REPEATS):
         for n in WHEEL_COUNTS:
@@ -90,12 +106,19 @@ def run() -> None:
 
     print(f"dt {DT} s, {REPEATS} interleaved repeats of ~{1e3 * BATCH_SECONDS:.0f} ms batches")
     print(
-        f"{'wheels':>6}  {'numba us/step':>13}  {'python us/step':>14}  {'python/numba':>12}  "
-        f"{'numba us/wheel':>14}  {'python us/wheel':>15}"
+        f"{'wheels':>6}  {'numba us/step':>13}  {'tables us/step':>14}  {'tables/numba':>12}  "
+        f"{'python us/step':>14}  {'python/numba':>12}  {'numba us/wheel':>14}"
     )
     for n in WHEEL_COUNTS:
-        c, p = median[("numba", n)], median[("python", n)]
-        print(f"{n:>6}  {c:>13.2f}  {p:>14.1f}  {p / c:>12.0f}  {c / n:>14.3f}  {p / n:>15.2f}")
+        c, t, p = median[("numba", n)], median[("tables", n)], median[("python", n)]
+        print(
+            f"{n:>6}  {c:>13.2f}  {t:>14.2f}  {t / c:>12.2f}  {p:>14.1f}  {p / c:>12.0f}  "
+            f"{c / n:>14.3f}"
+        )
+    print(
+        "numba: constant parameters (kernel.step_wheels); tables: the shipped tyres' tables "
+        "(4 per tyre, 3x3 nodes) interpolated per wheel and step (conditions.step_wheels)"
+    )
     lo, hi = WHEEL_COUNTS[0], WHEEL_COUNTS[-1]
     for name in variants:
         ratio = median[(name, hi)] / median[(name, lo)]

@@ -395,14 +395,15 @@ def step_wheels(
 
 
 @njit(cache=True, inline="always")
-def vertical_force(
+def radial_deflection(
     p: np.ndarray,
     hub_height: float,
     hub_height_rate: float,
     rotation_angle: float,
     rotation_rate: float,
 ) -> tuple[float, float]:
-    """Wheel load (N) and radial deflection (m) of one tyre with runout.
+    """Radial deflection (m, 0 when the tyre is off the ground) and its rate (m/s) of one tyre
+    with runout.
 
     ``hub_height`` (m) is the hub's height above the terrain along its normal, its rate in m/s;
     ``rotation_angle`` (rad) and ``rotation_rate`` (rad/s) are the wheel's rotation relative to
@@ -418,7 +419,24 @@ def vertical_force(
     deflection = radius - hub_height
     if deflection <= 0.0:
         return 0.0, 0.0
-    deflection_rate = runout_rate - hub_height_rate
+    return deflection, runout_rate - hub_height_rate
+
+
+@njit(cache=True, inline="always")
+def vertical_force(
+    p: np.ndarray,
+    hub_height: float,
+    hub_height_rate: float,
+    rotation_angle: float,
+    rotation_rate: float,
+) -> tuple[float, float]:
+    """Wheel load (N) and radial deflection (m) of one tyre with runout (arguments as for
+    :func:`radial_deflection`): ``max(0, c_z*dz + d_z*d(dz)/dt)``."""
+    deflection, deflection_rate = radial_deflection(
+        p, hub_height, hub_height_rate, rotation_angle, rotation_rate
+    )
+    if deflection <= 0.0:
+        return 0.0, 0.0
     load = p[P_CZ] * deflection + p[P_DZ] * deflection_rate
     return max(load, 0.0), deflection
 
@@ -439,6 +457,7 @@ _COMPILED = (
     "_limited_deflections",
     "wheel_step",
     "step_wheels",
+    "radial_deflection",
     "vertical_force",
 )
 

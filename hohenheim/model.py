@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hohenheim import conditions
 from hohenheim import kernel as k
 from hohenheim.curves import DENSE_POINTS, ExponentialCurve
 from hohenheim.params import TyreParams
@@ -71,11 +72,24 @@ class WheelResult:
 
 
 class TyreModel:
-    """N Hohenheim tyres: packed parameters and the deflection states they carry."""
+    """N Hohenheim tyres: packed parameters and the deflection states they carry.
 
-    def __init__(self, tyres: Sequence[TyreParams]) -> None:
+    ``pressure`` (Pa, per wheel; ``None``: each file's nominal pressure) is the inflation
+    pressure the tabulated parameters are read at; :attr:`operating` holds the packed tables
+    (its ``pressure`` array may be changed between steps)."""
+
+    def __init__(
+        self,
+        tyres: Sequence[TyreParams],
+        pressure: Sequence[float | None] | None = None,
+    ) -> None:
         self.tyres = tuple(tyres)
         self.params, self.tables = pack_params(self.tyres)
+        programmes = (
+            None if pressure is None else [None if p is None else [(0.0, p)] for p in pressure]
+        )
+        self.operating = conditions.OperatingTables(self.tyres, programmes)
+        self._bank = self.operating.bundle()
         self.state = np.zeros((len(self.tyres), k.N_STATES))
         self.inputs = np.zeros((len(self.tyres), k.N_INPUTS))
         self.outputs = np.zeros((len(self.tyres), k.N_OUTPUTS))
@@ -86,8 +100,9 @@ class TyreModel:
         return len(self.tyres)
 
     def reset(self) -> None:
-        """Relax all deflections to zero."""
+        """Relax all deflections to zero and clear the time spent outside the tables."""
         self.state[:] = 0.0
+        self.operating.outside[:] = 0.0
 
     def step(
         self,
@@ -105,7 +120,20 @@ class TyreModel:
         self.inputs[:, k.IN_OMEGA] = omega
         self.inputs[:, k.IN_FZ] = wheel_load
         self.inputs[:, k.IN_FRICTION] = friction_scale
-        k.step_wheels(self.params, self.tables, self.inputs, self.state, float(dt), self.outputs)
+        if self.operating.any:
+            conditions.step_wheels(
+                self.params,
+                self.tables,
+                self._bank,
+                self.inputs,
+                self.state,
+                float(dt),
+                self.outputs,
+            )
+        else:
+            k.step_wheels(
+                self.params, self.tables, self.inputs, self.state, float(dt), self.outputs
+            )
         o = self.outputs
         return WheelResult(
             force_x=o[:, k.OUT_FX].copy(),
@@ -130,11 +158,15 @@ class TyreModel:
         rotation_rate: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Wheel loads (N) and radial deflections (m) from hub heights above the terrain (m),
-        their rates (m/s) and the wheels' rotation angles (rad) and rates (rad/s)."""
+        their rates (m/s) and the wheels' rotation angles (rad) and rates (rad/s); tabulated
+        ``c_z``, ``d_z`` are read on the spring load (:mod:`hohenheim.conditions`)."""
         loads = np.zeros(self.n_wheels)
         deflections = np.zeros(self.n_wheels)
         for i in range(self.n_wheels):
-            loads[i], deflections[i] = k.vertical_force(
+            loads[i], deflections[i] = conditions.vertical_force(
+                self.operating.entries,
+                self.operating.wheels,
+                i,
                 self.params[i],
                 float(hub_height[i]),
                 float(hub_height_rate[i]),

@@ -8,6 +8,21 @@ values out of range are :class:`ParameterError` naming the file, the key and the
 Optional measured curves replace the exponential ones: ``[tyre_ground.longitudinal_curve]``
 with ``slip = [...]`` and ``force_ratio = [...]``, ``[tyre_ground.lateral_curve]`` with
 ``slip_angle = [...]`` (rad) and ``force_ratio = [...]``.
+
+Operating conditions (design brief, section 9). Any key of :data:`TABULATED` may instead be a
+table over wheel load (N) and/or inflation pressure (Pa), written as a sub-table of its group::
+
+    [stiffness.vertical]                  # c_z in N/m
+    load_n = [10e3, 20e3, 30e3]           # N, strictly increasing
+    pressure_pa = [0.8e5, 1.2e5, 1.6e5]   # Pa, strictly increasing (optional)
+    values = [[...], [...], [...]]        # one row per pressure, one value per load
+
+With one axis, ``values`` is a flat list. Every node must lie in the key's range. The kernel
+interpolates linearly in each axis at every step on the current wheel load, clamped at the
+ends (the time spent outside a table's load range is recorded). A file with tables states its
+operating point, ``[operating_point]`` with ``pressure_pa`` and ``load_n``: the pressure used
+when a run gives none, and the conditions at which a tabulated key's plain attribute (e.g.
+``tyre.stiffness.vertical``) is evaluated. Use :meth:`TyreParams.value` for other conditions.
 """
 
 from __future__ import annotations
@@ -21,6 +36,13 @@ from pathlib import Path
 from typing import Any
 
 from hohenheim.curves import TabulatedCurve
+from hohenheim.operating import (
+    LOAD_RANGE,
+    PRESSURE_RANGE,
+    ParameterTable,
+    check_vertical_stiffness,
+    parse_table,
+)
 
 
 class ParameterError(ValueError):
@@ -72,6 +94,24 @@ CURVE_TABLES: dict[str, tuple[str, float]] = {
     "longitudinal_curve": ("slip", 1.0),
     "lateral_curve": ("slip_angle", math.radians(80.0)),
 }
+
+
+#: Keys that may be tabulated over wheel load and inflation pressure: the four groups except
+#: the unloaded radius, the width and the runout (properties of the unloaded, mounted tyre).
+TABULATED: dict[str, tuple[str, ...]] = {
+    "geometry": ("rolling_radius",),
+    "tyre_ground": tuple(SCHEMA["tyre_ground"]),
+    "stiffness": tuple(SCHEMA["stiffness"]),
+    "damping": tuple(SCHEMA["damping"]),
+}
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The conditions a tyre file's constant values belong to: pressure (Pa), load (N)."""
+
+    pressure: float
+    load: float
 
 
 @dataclass(frozen=True)
@@ -136,9 +176,52 @@ class TyreParams:
     stiffness: Stiffness
     damping: Damping
     source: str = "<code>"
+    #: Parameters tabulated over load and pressure (their group attribute holds the value at
+    #: the operating point).
+    tables: tuple[ParameterTable, ...] = ()
+    operating_point: OperatingPoint | None = None
+
+    @property
+    def nominal_pressure(self) -> float | None:
+        """The file's operating pressure (Pa), used when a run gives none; ``None`` if the file
+        states no operating point."""
+        return self.operating_point.pressure if self.operating_point else None
+
+    def table(self, name: str) -> ParameterTable | None:
+        """The table of ``group.key``, or ``None`` if that parameter is constant."""
+        return next((t for t in self.tables if t.name == name), None)
+
+    def value(self, name: str, load: float, pressure: float | None = None) -> float:
+        """Parameter ``group.key`` at ``load`` (N) and ``pressure`` (Pa; default nominal)."""
+        group, _, key = name.partition(".")
+        table = self.table(name)
+        if table is None:
+            return float(getattr(getattr(self, group), key))
+        return table.at(load, self._pressure(pressure))
+
+    def without_tables(self) -> TyreParams:
+        """A copy with every tabulated parameter constant at its operating-point value."""
+        return dataclasses.replace(self, tables=())
+
+    def static_deflection(self, load: float, pressure: float | None = None) -> float:
+        """Radial deflection (m) that carries the static ``load`` (N): ``F/c_z(F, p)``."""
+        return load / self.value("stiffness.vertical", load, pressure)
+
+    def pressure_range(self) -> tuple[float, float]:
+        """Pressures (Pa) every pressure table of this tyre covers; unbounded without any."""
+        ranges = [t.pressure_range() for t in self.tables]
+        return max((r[0] for r in ranges), default=-math.inf), min(
+            (r[1] for r in ranges), default=math.inf
+        )
+
+    def _pressure(self, pressure: float | None) -> float:
+        if pressure is not None:
+            return float(pressure)
+        return self.nominal_pressure if self.nominal_pressure is not None else 0.0
 
     def with_values(self, **overrides: float) -> TyreParams:
-        """A copy with ``group__key=value`` (or ``"group.key": value``) overrides, validated."""
+        """A copy with ``group__key=value`` (or ``"group.key": value``) overrides, validated.
+        An override of a tabulated parameter replaces its table by the constant."""
         updated: dict[str, dict[str, Any]] = {g: {} for g in SCHEMA}
         for dotted, value in overrides.items():
             group, _, key = dotted.replace("__", ".").partition(".")
@@ -155,7 +238,9 @@ class TyreParams:
             for g in SCHEMA
         }
         _check_consistency(self.source, groups["geometry"])
-        return dataclasses.replace(self, **groups)
+        replaced = {f"{g}.{k}" for g in updated for k in updated[g]}
+        tables = tuple(t for t in self.tables if t.name not in replaced)
+        return dataclasses.replace(self, tables=tables, **groups)
 
 
 def _checked_number(source: str, group: str, key: str, value: Any) -> float:
@@ -208,16 +293,80 @@ def _parse_curve(source: str, name: str, table: Any) -> TabulatedCurve:
         raise ParameterError(f"{where}: {err}") from None
 
 
+def _parse_operating_point(source: str, table: Any) -> OperatingPoint:
+    where = f"{source}: [operating_point]"
+    keys = {"pressure_pa": PRESSURE_RANGE, "load_n": LOAD_RANGE}
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where} must be a table with keys pressure_pa, load_n")
+    unknown = set(table) - set(keys)
+    if unknown:
+        raise ParameterError(
+            f"{where}: unknown key(s) {sorted(unknown)}; allowed: {', '.join(keys)}"
+        )
+    values = []
+    for key, (low, high) in keys.items():
+        value = table.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(f"{where} {key} must be a number, got {value!r}")
+        if not low <= value <= high:
+            raise ParameterError(
+                f"{where} {key} = {value:g} is out of range; allowed {low:g} to {high:g}"
+            )
+        values.append(float(value))
+    return OperatingPoint(pressure=values[0], load=values[1])
+
+
+def _check_tables(
+    source: str,
+    tables: list[ParameterTable],
+    groups: dict[str, Any],
+    point: OperatingPoint | None,
+) -> None:
+    """Cross-key checks of the tables: an operating point stated, no table beside a measured
+    curve, the rolling radius within the unloaded radius at every node, c_z's load-deflection
+    curve rising."""
+    if tables and point is None:
+        raise ParameterError(
+            f"{source}: a file with tables ([{tables[0].group}.{tables[0].key}]) must state "
+            "[operating_point] pressure_pa (Pa) and load_n (N)"
+        )
+    tyre_ground = groups["tyre_ground"]
+    for table in tables:
+        where = f"{source}: [{table.name}]"
+        curve_of = {
+            "longitudinal_peak": tyre_ground.longitudinal_curve,
+            "longitudinal_shape": tyre_ground.longitudinal_curve,
+            "lateral_peak": tyre_ground.lateral_curve,
+            "lateral_shape": tyre_ground.lateral_curve,
+        }
+        if table.group == "tyre_ground" and curve_of.get(table.key) is not None:
+            raise ParameterError(f"{where}: cannot be tabulated beside a measured curve")
+        if table.name == "geometry.rolling_radius":
+            r0 = groups["geometry"].unloaded_radius
+            if max(max(row) for row in table.values) > r0:
+                raise ParameterError(
+                    f"{where}: every rolling_radius node must not exceed unloaded_radius = {r0:g} m"
+                )
+        if table.name == "stiffness.vertical":
+            check_vertical_stiffness(where, table, ParameterError)
+
+
 def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams:
     """Validate a parsed tyre file (as from ``tomllib``) and build :class:`TyreParams`."""
-    allowed_top = {"name", "description", *SCHEMA}
+    allowed_top = {"name", "description", "operating_point", *SCHEMA}
     unknown = set(data) - allowed_top
     if unknown:
         raise ParameterError(
             f"{source}: unknown top-level key(s) {sorted(unknown)}; allowed: "
             + ", ".join(sorted(allowed_top))
         )
+    point = (
+        _parse_operating_point(source, data["operating_point"])
+        if "operating_point" in data
+        else None
+    )
     groups: dict[str, Any] = {}
+    tables: list[ParameterTable] = []
     for group, keys in SCHEMA.items():
         table = data.get(group)
         if not isinstance(table, dict):
@@ -236,15 +385,32 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> TyreParams
                     f"{source}: [{group}] missing key {key} ({spec.meaning}, "
                     f"{spec.low:g} to {spec.high:g} {spec.unit})"
                 )
+            if isinstance(table[key], dict):
+                spec = keys[key]
+                where = f"{source}: [{group}.{key}]"
+                if key not in TABULATED[group]:
+                    raise ParameterError(
+                        f"{where}: {key} cannot be tabulated; tabulated keys: "
+                        + ", ".join(f"{g}.{k}" for g in TABULATED for k in TABULATED[g])
+                    )
+                parsed = parse_table(
+                    where, group, key, table[key], spec.low, spec.high, spec.unit, ParameterError
+                )
+                tables.append(parsed)
+                values[key] = parsed.at(point.load, point.pressure) if point else spec.low
+                continue
             values[key] = _checked_number(source, group, key, table[key])
         for name, curve in curves.items():
             values[name] = _parse_curve(source, name, curve)
         groups[group] = GROUP_TYPES[group](**values)
+    _check_tables(source, tables, groups, point)
     _check_consistency(source, groups["geometry"])
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ParameterError(f"{source}: name must be a string")
-    return TyreParams(name=name, source=source, **groups)
+    return TyreParams(
+        name=name, source=source, tables=tuple(tables), operating_point=point, **groups
+    )
 
 
 def shipped_files(package: str, folder: str) -> list[str]:

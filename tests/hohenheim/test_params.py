@@ -26,6 +26,11 @@ def shipped_text() -> str:
     return SHIPPED.read_text()
 
 
+def constant_text() -> str:
+    """The 520/70 R38 with every parameter constant (as shipped before it had tables)."""
+    return (Path(__file__).parent / "constant-520-70R38.toml").read_text()
+
+
 def replace_line(text: str, key: str, new_line: str) -> str:
     """Replace the line assigning ``key`` in a TOML text (must exist exactly once)."""
     pattern = re.compile(rf"^{re.escape(key)}\s*=.*$", re.MULTILINE)
@@ -98,7 +103,7 @@ def test_out_of_range_value_names_file_key_and_range(tmp_path):
     [("lateral_peak", "-0.2"), ("unloaded_radius", "0.0"), ("runout_amplitude", "0.5")],
 )
 def test_other_out_of_range_values_are_rejected(tmp_path, key, value):
-    path = write(tmp_path, replace_line(shipped_text(), key, f"{key} = {value}"))
+    path = write(tmp_path, replace_line(constant_text(), key, f"{key} = {value}"))
     with pytest.raises(ParameterError, match=key):
         load_tyre(path)
 
@@ -206,7 +211,7 @@ LAT_POINTS = ((0.035, 0.15), (0.07, 0.27), (0.14, 0.42), (0.35, 0.55))
 
 
 def curve_tyre(tmp_path: Path):
-    return load_tyre(write(tmp_path, shipped_text() + CURVE_TOML, "measured.toml"))
+    return load_tyre(write(tmp_path, constant_text() + CURVE_TOML, "measured.toml"))
 
 
 def test_tabulated_curves_load(tmp_path):

@@ -1,0 +1,367 @@
+"""Operating conditions in the kernel: tabulated parameters interpolated at every step.
+
+:class:`OperatingTables` packs the parameter tables of N tyres (:mod:`hohenheim.operating`)
+and their inflation pressures into arrays; the compiled hooks below write the interpolated
+values into the wheels' parameter rows (:mod:`hohenheim.kernel` layout) before the kernel uses
+them, so the kernel's own equations are untouched:
+
+- :func:`vertical_force`: the wheel load. A tabulated ``c_z`` (and ``d_z``) is evaluated on the
+  *spring part* of the load, ``F_s = c_z(F_s, p)*dz``, solved exactly for the deflection ``dz``
+  (``c_z`` is piecewise linear in the load, so on each segment ``F_s`` is the root of a linear
+  equation). This avoids the algebraic loop ``F_z -> c_z(F_z) -> F_z`` without a one-step lag,
+  adds no state, and makes the static deflection exactly ``F/c_z(F, p)``; the damper's share of
+  the load does not feed back into the rates, as the horizontal slip curves are fed by the
+  spring forces only.
+- :func:`at_load`: every other tabulated parameter at the current (dynamic) wheel load ``F_z``
+  of this step, and the time the load spends outside a table's load range (clamping there is
+  extrapolation).
+
+A wheel without tables costs one comparison (``first[w] == first[w+1]``): the
+constant-parameter case runs the kernel as before.
+
+Packing (:meth:`OperatingTables.bundle`, a tuple ``(entries, wheels, programme,
+programme_n)``): one float row per table entry (``entries[K, :]``, columns ``E_*``: the kernel
+column, node counts, the pressure its load row was last computed at, then the load nodes (N),
+the pressure nodes (Pa), the values ``[pressure][load]`` and the load row at the current
+pressure) and one per wheel (``wheels[N, :]``, columns ``W_*``: its entries, the ``c_z`` and
+``d_z`` entries, the load range all its tables cover (N), the current pressure (Pa), the time
+spent outside that range (s), whether its tables share one load axis). Two arrays, not a dozen:
+every array a compiled function touches costs reference counting per call. ``programme[N, P, 2]``
+and ``programme_n[N]``: each wheel's pressure over time, ``(t_s, Pa)`` points, linear between
+them and held beyond. The pressure axis is interpolated only when the pressure changes; the
+load axis every step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+
+from hohenheim import curves
+from hohenheim import kernel as k
+from hohenheim.cache import drop_stale_cache
+from hohenheim.params import TyreParams
+
+drop_stale_cache(__file__, [k.__file__, curves.__file__])
+
+#: ``group.key`` -> kernel parameter column.
+COLUMNS: dict[str, int] = {
+    "geometry.rolling_radius": k.P_ROLLING_RADIUS,
+    "tyre_ground.longitudinal_peak": k.P_MU_X,
+    "tyre_ground.longitudinal_shape": k.P_K_X,
+    "tyre_ground.lateral_peak": k.P_MU_Y,
+    "tyre_ground.lateral_shape": k.P_K_Y,
+    "tyre_ground.rolling_resistance": k.P_ROLLING_RESISTANCE,
+    "stiffness.longitudinal_c1": k.P_C1X,
+    "stiffness.longitudinal_c2": k.P_C2X,
+    "stiffness.lateral_c1": k.P_C1Y,
+    "stiffness.lateral_c2": k.P_C2Y,
+    "stiffness.vertical": k.P_CZ,
+    "damping.longitudinal": k.P_DX,
+    "damping.lateral": k.P_DY,
+    "damping.vertical": k.P_DZ,
+}
+
+# Entry columns (entries[e, :]); the node arrays start at E_NODES, M = entries[e, E_SIZE].
+E_COLUMN = 0  # kernel parameter column
+E_N_LOAD = 1  # load nodes (0: no load axis)
+E_N_PRESSURE = 2  # pressure nodes (0: no pressure axis)
+E_VERTICAL = 3  # 1 for c_z, d_z (set by vertical_force, not at_load)
+E_ROW_PRESSURE = 4  # Pa, the pressure the load row was computed at (NaN: not yet)
+E_SIZE = 5  # M, nodes per axis reserved
+E_NODES = 6  # load nodes [M], pressure nodes [M], values [M*M], load row [M]
+
+# Wheel columns (wheels[w, :]).
+W_FIRST = 0  # first entry
+W_STOP = 1  # one past the last entry
+W_CZ = 2  # entry of c_z or -1
+W_DZ = 3  # entry of d_z or -1
+W_LOAD_LOW = 4  # N, the load range all the wheel's tables cover
+W_LOAD_HIGH = 5
+W_PRESSURE = 6  # Pa, current inflation pressure
+W_OUTSIDE = 7  # s spent outside the load range
+W_SHARED = 8  # 1 if all the wheel's tables have the same load axis
+N_W = 9
+
+#: A pressure programme: ``(t_s, Pa)`` points, times increasing.
+Programme = Sequence[tuple[float, float]]
+
+
+class OperatingTables:
+    """The parameter tables and pressures of N tyres, packed for the compiled hooks.
+
+    ``programmes[w]`` is wheel ``w``'s pressure over time (``(t_s, Pa)`` points; one point: a
+    constant); ``None`` (or a ``None`` entry) means the tyre file's nominal pressure."""
+
+    def __init__(
+        self, tyres: Sequence[TyreParams], programmes: Sequence[Programme | None] | None = None
+    ) -> None:
+        n = len(tyres)
+        programmes = list(programmes) if programmes is not None else [None] * n
+        if len(programmes) != n:
+            raise ValueError(f"{len(programmes)} pressure programmes for {n} tyres")
+        entries = [(w, t) for w, tyre in enumerate(tyres) for t in tyre.tables]
+        size = max([1] + [max(len(t.load), len(t.pressure)) for _, t in entries])
+        self.size = size
+        self.entries = np.zeros((len(entries), E_NODES + 3 * size + size * size))
+        self.wheels = np.zeros((n, N_W))
+        self.wheels[:, [W_CZ, W_DZ]] = -1.0
+        self.wheels[:, W_LOAD_LOW] = -math.inf
+        self.wheels[:, W_LOAD_HIGH] = math.inf
+        for e, (w, table) in enumerate(entries):
+            row = self.entries[e]
+            vertical = table.name in ("stiffness.vertical", "damping.vertical")
+            row[:E_NODES] = (
+                COLUMNS[table.name],
+                len(table.load),
+                len(table.pressure),
+                vertical,
+                math.nan,
+                size,
+            )
+            row[E_NODES : E_NODES + len(table.load)] = table.load
+            row[E_NODES + size : E_NODES + size + len(table.pressure)] = table.pressure
+            grid = np.zeros((size, size))
+            values = np.array(table.values)
+            grid[: values.shape[0], : values.shape[1]] = values
+            row[E_NODES + 2 * size : E_NODES + 2 * size + size * size] = grid.ravel()
+            wheel = self.wheels[w]
+            if not wheel[W_STOP]:
+                wheel[W_FIRST] = e
+            wheel[W_STOP] = e + 1
+            if vertical:
+                wheel[W_DZ if table.name == "damping.vertical" else W_CZ] = e
+            low, high = table.load_range()
+            wheel[W_LOAD_LOW] = max(wheel[W_LOAD_LOW], low)
+            wheel[W_LOAD_HIGH] = min(wheel[W_LOAD_HIGH], high)
+        for w, tyre in enumerate(tyres):
+            self.wheels[w, W_SHARED] = len({t.load for t in tyre.tables}) == 1
+        points = [
+            list(p) if p is not None else [(0.0, tyre._pressure(None))]
+            for tyre, p in zip(tyres, programmes, strict=True)
+        ]
+        longest = max([1] + [len(p) for p in points])
+        self.programme = np.zeros((n, longest, 2))
+        self.programme_n = np.zeros(n, dtype=np.int64)
+        for w, p in enumerate(points):
+            if not p:
+                raise ValueError(f"wheel {w}: an empty pressure programme")
+            self.programme[w, : len(p)] = p
+            self.programme_n[w] = len(p)
+        self.wheels[:, W_PRESSURE] = self.programme[:, 0, 1]
+
+    @property
+    def any(self) -> bool:
+        """Whether any wheel has a table."""
+        return self.entries.shape[0] > 0
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Each wheel's current inflation pressure (Pa; a view, writable)."""
+        return self.wheels[:, W_PRESSURE]
+
+    @property
+    def outside(self) -> np.ndarray:
+        """Each wheel's time (s) outside its tables' load range so far (a view)."""
+        return self.wheels[:, W_OUTSIDE]
+
+    def bundle(self) -> tuple:
+        """The arrays as the compiled hooks take them (views, no copies)."""
+        return self.entries, self.wheels, self.programme, self.programme_n
+
+
+@njit(cache=True, inline="always")
+def _bracket(entries: np.ndarray, e: int, start: int, n: int, x: float) -> tuple[int, float]:
+    """Node ``i`` and fraction ``t`` of ``x`` on the ``n`` nodes ``entries[e, start:start + n]``,
+    clamped (``t = 0`` at and beyond the ends, so node values come back exactly)."""
+    if n < 2 or x <= entries[e, start]:
+        return 0, 0.0
+    if x >= entries[e, start + n - 1]:
+        return n - 1, 0.0
+    i = 0
+    while entries[e, start + i + 1] <= x:
+        i += 1
+    low = entries[e, start + i]
+    return i, (x - low) / (entries[e, start + i + 1] - low)
+
+
+@njit(cache=True, inline="always")
+def _load_row(entries: np.ndarray, e: int, pressure: float) -> None:
+    """The entry's values along its load axis at ``pressure`` (Pa) into its load row, unless
+    they are there already."""
+    if entries[e, E_ROW_PRESSURE] == pressure:
+        return
+    size = int(entries[e, E_SIZE])
+    i, u = _bracket(entries, e, E_NODES + size, int(entries[e, E_N_PRESSURE]), pressure)
+    values = E_NODES + 2 * size
+    out = values + size * size
+    for j in range(max(int(entries[e, E_N_LOAD]), 1)):
+        value = entries[e, values + i * size + j]
+        if u > 0.0:
+            value = value + u * (entries[e, values + (i + 1) * size + j] - value)
+        entries[e, out + j] = value
+    entries[e, E_ROW_PRESSURE] = pressure
+
+
+@njit(cache=True, inline="always")
+def _lerp(entries: np.ndarray, e: int, j: int, t: float) -> float:
+    """The load row's value at node ``j`` plus fraction ``t`` towards the next."""
+    size = int(entries[e, E_SIZE])
+    out = E_NODES + 2 * size + size * size
+    value = entries[e, out + j]
+    if t > 0.0:
+        value = value + t * (entries[e, out + j + 1] - value)
+    return value
+
+
+@njit(cache=True, inline="always")
+def _along_load(entries: np.ndarray, e: int, load: float) -> float:
+    j, t = _bracket(entries, e, E_NODES, int(entries[e, E_N_LOAD]), load)
+    return _lerp(entries, e, j, t)
+
+
+@njit(cache=True)
+def entry_value(entries: np.ndarray, e: int, load: float, pressure: float) -> float:
+    """Table entry ``e`` at ``load`` (N) and ``pressure`` (Pa): linear in each axis (pressure
+    first), clamped at the ends."""
+    _load_row(entries, e, pressure)
+    return _along_load(entries, e, load)
+
+
+@njit(cache=True, inline="always")
+def _spring_load(entries: np.ndarray, e: int, deflection: float) -> float:
+    """The load (N) ``F`` with ``F = c_z(F, p)*deflection`` for a ``c_z`` entry (its load row
+    at the current pressure computed).
+
+    On the segment between load nodes ``F_0``, ``F_1`` (``c_z = c_0 + s*(F - F_0)``):
+    ``F = (c_0 - s*F_0)*dz/(1 - s*dz)``; below the first and above the last node ``c_z`` is
+    clamped. The file's check ``c_0 - s*F_0 > 0`` makes the root unique."""
+    size = int(entries[e, E_SIZE])
+    n_load = int(entries[e, E_N_LOAD])
+    out = E_NODES + 2 * size + size * size
+    f_prev = entries[e, E_NODES]
+    c_prev = entries[e, out]
+    if n_load < 2 or deflection * c_prev <= f_prev:
+        return c_prev * deflection
+    for j in range(1, n_load):
+        f = entries[e, E_NODES + j]
+        c = entries[e, out + j]
+        if deflection * c <= f:
+            slope = (c - c_prev) / (f - f_prev)
+            return (c_prev - slope * f_prev) * deflection / (1.0 - slope * deflection)
+        f_prev = f
+        c_prev = c
+    return c_prev * deflection
+
+
+@njit(cache=True, inline="always")
+def tabulated(wheels: np.ndarray, w: int) -> bool:
+    """Whether wheel ``w`` has any table (``wheels`` = ``bundle()[1]``)."""
+    return wheels[w, W_STOP] > 0.0
+
+
+@njit(cache=True, inline="always")
+def vertical_force(
+    entries: np.ndarray,
+    wheels: np.ndarray,
+    w: int,
+    p: np.ndarray,
+    hub_height: float,
+    hub_height_rate: float,
+    rotation_angle: float,
+    rotation_rate: float,
+) -> tuple[float, float]:
+    """:func:`hohenheim.kernel.vertical_force` with wheel ``w``'s tabulated ``c_z``, ``d_z``
+    written into ``p`` first, evaluated on the spring load (see the module docstring)."""
+    e_c, e_d = int(wheels[w, W_CZ]), int(wheels[w, W_DZ])
+    if e_c >= 0 or e_d >= 0:
+        pressure = wheels[w, W_PRESSURE]
+        deflection, _ = k.radial_deflection(
+            p, hub_height, hub_height_rate, rotation_angle, rotation_rate
+        )
+        if e_c >= 0:
+            _load_row(entries, e_c, pressure)
+            spring = _spring_load(entries, e_c, deflection)
+            p[k.P_CZ] = _along_load(entries, e_c, spring)
+        else:
+            spring = p[k.P_CZ] * deflection
+        if e_d >= 0:
+            _load_row(entries, e_d, pressure)
+            p[k.P_DZ] = _along_load(entries, e_d, spring)
+    return k.vertical_force(p, hub_height, hub_height_rate, rotation_angle, rotation_rate)
+
+
+@njit(cache=True, inline="always")
+def at_load(
+    entries: np.ndarray, wheels: np.ndarray, w: int, p: np.ndarray, load: float, dt: float
+) -> None:
+    """Wheel ``w``'s tabulated parameters (all but ``c_z``, ``d_z``) at ``load`` (N) and its
+    current pressure into ``p``; ``dt`` (s) added to its time outside the tables' load range.
+    Where all its tables share one load axis, the load is bracketed once for all."""
+    start, stop = int(wheels[w, W_FIRST]), int(wheels[w, W_STOP])
+    pressure = wheels[w, W_PRESSURE]
+    shared = wheels[w, W_SHARED] > 0.0
+    j, t = _bracket(entries, start, E_NODES, int(entries[start, E_N_LOAD]), load)
+    for e in range(start, stop):
+        if entries[e, E_VERTICAL] == 0.0:
+            _load_row(entries, e, pressure)
+            if not shared:
+                j, t = _bracket(entries, e, E_NODES, int(entries[e, E_N_LOAD]), load)
+            p[int(entries[e, E_COLUMN])] = _lerp(entries, e, j, t)
+    if load < wheels[w, W_LOAD_LOW] or load > wheels[w, W_LOAD_HIGH]:
+        wheels[w, W_OUTSIDE] += dt
+
+
+@njit(cache=True, inline="always")
+def update_pressure(
+    wheels: np.ndarray, programme: np.ndarray, programme_n: np.ndarray, t: float
+) -> None:
+    """Every wheel's pressure (Pa) at time ``t`` (s) from its programme: linear between the
+    points, held before the first and after the last."""
+    for w in range(wheels.shape[0]):
+        n = programme_n[w]
+        points = programme[w]
+        if n < 2 or t <= points[0, 0]:
+            wheels[w, W_PRESSURE] = points[0, 1]
+        elif t >= points[n - 1, 0]:
+            wheels[w, W_PRESSURE] = points[n - 1, 1]
+        else:
+            i = 0
+            while points[i + 1, 0] <= t:
+                i += 1
+            frac = (t - points[i, 0]) / (points[i + 1, 0] - points[i, 0])
+            wheels[w, W_PRESSURE] = points[i, 1] + frac * (points[i + 1, 1] - points[i, 1])
+
+
+@njit(cache=True, inline="always")
+def step_wheels(
+    params: np.ndarray,
+    tables: np.ndarray,
+    bank: tuple,
+    inputs: np.ndarray,
+    state: np.ndarray,
+    dt: float,
+    out: np.ndarray,
+) -> None:
+    """:func:`hohenheim.kernel.step_wheels` with each wheel's tabulated parameters first
+    interpolated at its input wheel load (``inputs[:, IN_FZ]``, N); ``bank`` from
+    :meth:`OperatingTables.bundle`."""
+    entries, wheels = bank[0], bank[1]
+    for i in range(params.shape[0]):
+        if tabulated(wheels, i):
+            at_load(entries, wheels, i, params[i], max(inputs[i, k.IN_FZ], 0.0), dt)
+        k.wheel_step(
+            params[i],
+            tables[i],
+            inputs[i, k.IN_VX],
+            inputs[i, k.IN_VY],
+            inputs[i, k.IN_OMEGA],
+            inputs[i, k.IN_FZ],
+            inputs[i, k.IN_FRICTION],
+            state[i],
+            dt,
+            out[i],
+        )
