@@ -39,6 +39,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hohenheim import conditions as tc
 from hohenheim import kernel as tk
 from hohenheim.cache import drop_stale_cache
 from sims import driver as drv
@@ -49,7 +50,8 @@ from sims.terrain import footprint_ground
 # The coupling inlines the kernel, the curves, the driver and the terrain: recompile when any
 # of them changed.
 drop_stale_cache(
-    __file__, [tk.__file__, tk.curves.__file__, drv.__file__, terrain.__file__, mjc.__file__]
+    __file__,
+    [tk.__file__, tc.__file__, tk.curves.__file__, drv.__file__, terrain.__file__, mjc.__file__],
 )
 
 # Per-wheel layout (int64 columns).
@@ -187,8 +189,14 @@ def tyre_forces(
     dt: float,
     tyre_out: np.ndarray,
     wheel_out: np.ndarray,
+    op_entries: np.ndarray,
+    op_wheels: np.ndarray,
 ) -> None:
-    """Advance every wheel's tyre states once and write its forces into ``xfrc_applied``."""
+    """Advance every wheel's tyre states once and write its forces into ``xfrc_applied``.
+
+    A wheel with parameter tables (``op_entries``, ``op_wheels``: the packed
+    :class:`hohenheim.conditions.OperatingTables`) gets its tabulated parameters at this
+    step's wheel load and pressure first (``c_z``, ``d_z`` on the spring load)."""
     friction = header[6]
     plane = 1.0 / math.sqrt(1.0 + header[0] * header[0] + header[1] * header[1])
     plane_nx, plane_ny, plane_nz = -header[0] * plane, -header[1] * plane, plane
@@ -237,7 +245,13 @@ def tyre_forces(
         omega = wx * ax + wy * ay + wz * az
         phi = qpos[wheel_layout[w, WL_SPIN_QPOS]]
         phi_rate = qvel[wheel_layout[w, WL_SPIN_DOF]]
-        load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
+        if tc.tabulated(op_wheels, w):
+            load, radial = tc.vertical_force(
+                op_entries, op_wheels, w, p, height, height_rate, phi, phi_rate
+            )
+            tc.at_load(op_entries, op_wheels, w, p, load, dt)
+        else:
+            load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
         v_long = vx * ex + vy * ey + vz * ez
         v_lat = vx * lx + vy * ly + vz * lz
         out = tyre_out[w]
@@ -368,9 +382,11 @@ def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: t
     states and parameters, ``fleet`` the drivers' states and layout, ``work`` the outputs.
     """
     qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc, ctrl, _, _ = mj
-    tyre_state, wheel_layout, lane_y, params, tables, header, heights, n_samples = tyres
+    tyre_state, wheel_layout, lane_y, params, tables, header, heights, n_samples, operating = tyres
     driver_state, tractor_layout, driver_rows, speed_tables, lane_y_tractor = fleet
     tyre_out, wheel_out, commands = work
+    op_entries, op_wheels, programme, programme_n = operating
+    tc.update_pressure(op_wheels, programme, programme_n, t)
     tyre_forces(
         qpos,
         qvel,
@@ -391,6 +407,8 @@ def pre_step(t: float, dt: float, mj: tuple, tyres: tuple, fleet: tuple, work: t
         dt,
         tyre_out,
         wheel_out,
+        op_entries,
+        op_wheels,
     )
     drivers(
         t,
@@ -623,7 +641,9 @@ def advance(
 
     Bundles: ``mj = (qpos, qvel, xpos, xmat, xipos, cvel, subtree_com, xfrc_applied, ctrl,
     dof_frictionloss, sensordata)``; ``tyres = (tyre_state, wheel_layout, lane_y, params,
-    tables, terrain_header, terrain_heights, footprint_samples)``; ``fleet = (driver_state,
+    tables, terrain_header, terrain_heights, footprint_samples, operating)`` (``operating``:
+    :meth:`hohenheim.conditions.OperatingTables.bundle`, its pressures set from their
+    programmes at the start of each step); ``fleet = (driver_state,
     tractor_layout, driver_rows, speed_tables, lane_y_tractor)``; ``work = (tyre_out,
     wheel_out, commands)``. Every ``record_every``-th step (counted from ``record_offset``)
     writes a row of ``record[rows, T, N_COLUMNS]``; on a failed check the loop stops after

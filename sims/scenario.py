@@ -2,13 +2,14 @@
 
 Shipped scenarios live in ``sims/scenarios/`` (read with ``importlib.resources``); a user's
 file is given by path. Any value can be overridden with ``key=value`` (dotted keys, the value
-in TOML syntax, bare words taken as strings), e.g. ``speed_kmh=30`` or
-``tyres.rear.runout_mm=3``. Every key is validated against :data:`SCHEMA`: unknown keys, wrong
-types and values out of range are errors naming the file, the key and the allowed range.
+in TOML syntax, bare words taken as strings), e.g. ``speed_kmh=30``,
+``tyres.rear.runout_mm=3`` or ``tyres.rear.pressure_bar=0.8``. Every key is validated against
+:data:`SCHEMA`: unknown keys, wrong types and values out of range are errors naming the file,
+the key and the allowed range; a pressure must also lie within the tyre file's tables.
 
 Units: the file uses the units in the key names (``_kmh``, ``_mm``, ``_deg``, ``_s``, ``_m``,
-``_nm``, ``_kw``, ``_percent``) because that is how engineers state a manoeuvre; everything is
-converted to SI when the simulation is built.
+``_nm``, ``_kw``, ``_percent``, ``_bar``) because that is how engineers state a manoeuvre;
+everything is converted to SI when the simulation is built.
 """
 
 from __future__ import annotations
@@ -61,12 +62,20 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "right_phase_offset_deg": Key(
             NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
         ),
+        "pressure_bar": Key(
+            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
+        ),
+        "pressure_programme_bar": Key(
+            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
+        ),
     },
     "tyres.rear": {
         "file": Key(str, "520-70R38"),
         "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0),
         "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0),
         "right_phase_offset_deg": Key(NUMBER, 0.0, -360.0, 360.0),
+        "pressure_bar": Key(NUMBER, None, 0.1, 10.0),
+        "pressure_programme_bar": Key(list, []),
     },
     "driver": {
         "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
@@ -361,9 +370,47 @@ class Scenario:
                 f" raise {fix}"
             )
 
+    def pressure_programmes(self, tyres: tuple | None = None) -> tuple:
+        """Each wheel's inflation pressure over time (fl, fr, rl, rr): ``(t_s, Pa)`` points
+        from ``tyres.<axle>.pressure_bar`` (absent: the tyre file's nominal pressure) and
+        ``pressure_programme_bar``; ``None`` for an axle that sets neither. Every pressure must
+        lie within the tyre's tables over pressure (an error naming the key otherwise)."""
+        tyres = tyres if tyres is not None else self.tyres()
+        out: list = []
+        for axle, tyre in (("front", tyres[0]), ("rear", tyres[2])):
+            v = self.values[f"tyres.{axle}"]
+            given, points = v["pressure_bar"], v["pressure_programme_bar"]
+            if given is None and not points:
+                out += [None, None]
+                continue
+            programme = [(0.0, tyre._pressure(None if given is None else given * 1e5))]
+            key = f"tyres.{axle}.pressure_bar"
+            if given is not None:
+                _check_pressure(self.source, key, given, tyre)
+            for point in points:
+                key = f"tyres.{axle}.pressure_programme_bar"
+                if (
+                    not isinstance(point, list)
+                    or len(point) != 2
+                    or not all(isinstance(x, NUMBER) and not isinstance(x, bool) for x in point)
+                ):
+                    raise UserError(f"{self.source}: {key} must be [[t_s, bar], ...]")
+                if point[0] <= programme[-1][0]:
+                    raise UserError(f"{self.source}: {key} times must increase (from 0 s)")
+                _check_pressure(self.source, key, point[1], tyre)
+                programme.append((float(point[0]), float(point[1]) * 1e5))
+            out += [tuple(programme)] * 2
+        return tuple(out)
+
     def setup(self) -> TractorSetup:
         """The tractor of this scenario."""
-        return TractorSetup(self.tyres(), self.driver(), initial_speed=self.speed)
+        tyres = self.tyres()
+        return TractorSetup(
+            tyres,
+            self.driver(),
+            initial_speed=self.speed,
+            pressure=self.pressure_programmes(tyres),
+        )
 
     def build(self, copies: int = 1, compiled: bool = True) -> Simulation:
         """The simulation: ``copies`` identical tractors in one model (each its own lane)."""
@@ -381,6 +428,21 @@ def _split(dotted: str) -> tuple[str, str]:
     """``"tyres.rear.runout_mm"`` -> ``("tyres.rear", "runout_mm")``; top-level keys: ``""``."""
     section, _, key = dotted.rpartition(".")
     return section, key
+
+
+def _check_pressure(source: str, key: str, bar: float, tyre) -> None:
+    """A pressure (bar) a scenario asks for must lie within the tyre's tables over pressure."""
+    low, high = tyre.pressure_range()
+    if not math.isfinite(low):
+        raise UserError(
+            f"{source}: {key} = {bar:g} bar: the tyre file {tyre.source} has no tables over "
+            "inflation pressure"
+        )
+    if not low <= bar * 1e5 <= high:
+        raise UserError(
+            f"{source}: {key} = {bar:g} bar is outside the tyre's tables; allowed "
+            f"{low / 1e5:g} to {high / 1e5:g} bar ({tyre.source})"
+        )
 
 
 def _load_tyre(name: str, source: str, axle: str):

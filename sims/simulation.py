@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from hohenheim import TyreParams, load_tyre, pack_params
+from hohenheim.conditions import OperatingTables, Programme
 from sims import coupling as cp
 from sims import mjc
 from sims.driver import DriverConfig, pack_driver
@@ -67,6 +68,26 @@ class TractorSetup:
     initial_speed: float = 0.0  # m/s, forward
     initial_x: float = 0.0  # m
     initial_yaw: float = 0.0  # rad
+    #: Inflation pressure per wheel (fl, fr, rl, rr) over time: ``(t_s, Pa)`` points, linear
+    #: between them, held beyond (one point: constant); ``None``: the tyre file's nominal.
+    pressure: tuple[Programme | None, ...] | None = None
+
+    def programme(self, wheel: int) -> Programme:
+        """Wheel ``wheel``'s pressure programme (``(t_s, Pa)`` points)."""
+        given = self.pressure[wheel] if self.pressure is not None else None
+        if given is not None:
+            return tuple(given)
+        nominal = self.tyres[wheel].nominal_pressure
+        return ((0.0, nominal if nominal is not None else 0.0),)
+
+    def initial_pressure(self, wheel: int) -> float:
+        """Wheel ``wheel``'s inflation pressure (Pa) at the start."""
+        return float(self.programme(wheel)[0][1])
+
+    def with_pressure(self, pressure: Sequence[float | None]) -> TractorSetup:
+        """A copy at constant pressures (Pa per wheel; ``None``: nominal)."""
+        programmes = tuple(None if p is None else ((0.0, float(p)),) for p in pressure)
+        return replace(self, pressure=programmes)
 
     @classmethod
     def standard(cls, speed: float = 0.0, **driver: object) -> TractorSetup:
@@ -163,6 +184,9 @@ class Simulation:
         m = self.model
         tyres = [t for s in self.setups for t in s.tyres]
         self.params, self.tables = pack_params(tyres)
+        self.operating = OperatingTables(
+            tyres, [s.programme(j) for s in self.setups for j in range(4)]
+        )
         self.wheel_layout = np.zeros((self.n_wheels, cp.N_WL), dtype=np.int64)
         self.tractor_layout = np.zeros((self.n_tractors, cp.N_TL), dtype=np.int64)
         self.lane_y_tractor = np.zeros(self.n_tractors)
@@ -216,7 +240,8 @@ class Simulation:
         tendon = m.tendon(f"{prefix}driveline")
         adr, num = int(m.tendon_adr[tendon.id]), int(m.tendon_num[tendon.id])
         ratio = (1.0 + setup.driver.front_lead) * (
-            setup.tyres[2].geometry.rolling_radius / setup.tyres[0].geometry.rolling_radius
+            self.static_parameter("geometry.rolling_radius", i, 2)
+            / self.static_parameter("geometry.rolling_radius", i, 0)
         )
         # Joint order in the tendon: spin_fl, spin_fr, spin_rl, spin_rr.
         m.wrap_prm[adr : adr + num] = (0.5, 0.5, -0.5 * ratio, -0.5 * ratio)
@@ -254,6 +279,19 @@ class Simulation:
         loads = static_axle_loads(self.model, self.indices[tractor])
         return np.where(IS_FRONT, loads.front / 2.0, loads.rear / 2.0)
 
+    def static_parameter(self, name: str, tractor: int, wheel: int) -> float:
+        """Tyre parameter ``group.key`` of a wheel (0-3: fl, fr, rl, rr) at its static load on
+        level ground and its initial pressure (tabulated parameters interpolated)."""
+        setup = self.setups[tractor]
+        load = float(self.static_wheel_loads(tractor)[wheel])
+        return setup.tyres[wheel].value(name, load, setup.initial_pressure(wheel))
+
+    def outside_table_time(self, tractor: int = 0) -> dict[str, float]:
+        """Seconds each wheel's load spent outside its tyre tables' load range since the
+        reset (where the interpolation clamps, i.e. extrapolates)."""
+        outside = self.operating.outside[4 * tractor : 4 * tractor + 4]
+        return {w: float(outside[j]) for j, w in enumerate(WHEELS)}
+
     def mass(self, tractor: int = 0) -> float:
         """Total mass of a tractor (kg)."""
         return total_mass(self.model, self.indices[tractor])
@@ -268,7 +306,12 @@ class Simulation:
         self.events: list[str] = []
         for i, (setup, idx) in enumerate(zip(self.setups, self.indices, strict=True)):
             loads = self.static_wheel_loads(i)
-            sink = np.array([loads[j] / t.stiffness.vertical for j, t in enumerate(setup.tyres)])
+            sink = np.array(
+                [
+                    t.static_deflection(loads[j], setup.initial_pressure(j))
+                    for j, t in enumerate(setup.tyres)
+                ]
+            )
             rear_sink = sink[2:].mean()
             front_sink = sink[:2].mean()
             # Align the chassis with the ground under the axles (slopes, cross slopes).
@@ -298,12 +341,14 @@ class Simulation:
             dof = idx.root_dofadr
             d.qvel[dof : dof + 3] = (v * math.cos(yaw), v * math.sin(yaw), 0.0)
             for j in range(4):
-                r = setup.tyres[j].geometry.rolling_radius
+                r = self.static_parameter("geometry.rolling_radius", i, j)
                 d.qvel[idx.spin_dofadr[j]] = v / r
                 self.tyre_state[4 * i + j, 2] = sink[j]
             # Start the speed integrator where it carries the rolling resistance.
             rr = sum(
-                t.tyre_ground.rolling_resistance * t.geometry.rolling_radius for t in setup.tyres
+                self.static_parameter("tyre_ground.rolling_resistance", i, j)
+                * self.static_parameter("geometry.rolling_radius", i, j)
+                for j in range(4)
             )
             weight = self.mass(i) * self.gravity
             ki = setup.driver.speed_integral_gain
@@ -314,6 +359,7 @@ class Simulation:
         mujoco.mj_forward(m, d)
         self.wheel_out[:] = 0.0
         self.status[:] = -1
+        self.operating.outside[:] = 0.0
 
     # ----------------------------------------------------------------- stepping
     def _bundles(self) -> tuple[tuple, tuple, tuple, tuple]:
@@ -341,6 +387,7 @@ class Simulation:
             self.header,
             self.heights,
             self.footprint_samples,
+            self.operating.bundle(),
         )
         fleet = (
             self.driver_state,

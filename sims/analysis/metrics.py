@@ -145,4 +145,10 @@ def run_summary(
     if iso:
         out["iso2631"] = iso
     out["wheel_loads"] = wheel_load_measures(r, window, static)
+    # Inflation pressures at the start (bar) and the time each wheel's load spent outside
+    # its tyre tables' load range (there the tabulated parameters are extrapolated, clamped).
+    out["initial_pressure_bar"] = {
+        w: sim.setups[tractor].initial_pressure(j) / 1e5 for j, w in enumerate(WHEELS)
+    }
+    out["outside_table_load_range_s"] = sim.outside_table_time(tractor)
     return out

@@ -12,6 +12,12 @@ states in ``userdata`` are not part of its state vector. Here the whole coupled 
 :meth:`Simulation.step` (``mj_step1``, tyre forces, drivers, ``mj_step2``), is differentiated by
 central finite differences over the MuJoCo state plus the tyre and driver states.
 
+Operating conditions: the straight run is at the setup's initial inflation pressures, and the
+tyres' tabulated parameters (:mod:`hohenheim.conditions`) are interpolated inside the
+differentiated step on each perturbed wheel load, so the load dependence is part of the
+linearisation: a ``c_z`` rising with the load, say, gives the tangent rate
+``c_z^2/(c_z - F dc_z/dF)`` about the static load, not the secant ``c_z``.
+
 Coordinates (:data:`COORDINATES`), chosen so that the neutral motions of a straight run on level
 ground (x, lateral position y, yaw; the wheel spin angles without runout) drop out exactly:
 chassis height ``z`` and ``roll``, ``pitch`` (z-y-x Euler angles of the free joint quaternion,
@@ -168,7 +174,7 @@ class Modes:
 def _coordinate_layout(sim: Simulation) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray]:
     half_base = 0.5 * sim.wheelbase()
     half_track = 0.5 * sim.track()
-    radii = [t.geometry.rolling_radius for t in sim.setups[0].tyres]
+    radii = [sim.static_parameter("geometry.rolling_radius", 0, j) for j in range(4)]
     names: list[str] = ["z", "roll", "pitch", "front_axle_roll", "steer_fl", "steer_fr"]
     groups = ["bounce", "roll", "pitch", "front axle roll", "steering", "steering"]
     scales = [1.0, half_track, half_base, half_track, radii[0], radii[1]]
@@ -253,7 +259,8 @@ def _write(sim: Simulation, z: np.ndarray) -> None:
 
 # --------------------------------------------------------------------- set-up and settling
 def straight_run(setup: TractorSetup, speed: float) -> TractorSetup:
-    """``setup`` holding ``speed`` (m/s) straight ahead, without runout, steering or brakes."""
+    """``setup`` holding ``speed`` (m/s) straight ahead, without runout, steering or brakes,
+    at its initial inflation pressures held constant (a pressure programme is dropped)."""
     tyres = tuple(
         t.with_values(**{"geometry.runout_amplitude": 0.0, "geometry.runout_phase": 0.0})
         for t in setup.tyres
@@ -266,7 +273,8 @@ def straight_run(setup: TractorSetup, speed: float) -> TractorSetup:
         brake_torque=0.0,
         parking_brake=False,
     )
-    return TractorSetup(tyres, driver, initial_speed=speed)  # type: ignore[arg-type]
+    pressure = tuple(((0.0, setup.initial_pressure(j)),) for j in range(4))
+    return TractorSetup(tyres, driver, initial_speed=speed, pressure=pressure)  # type: ignore[arg-type]
 
 
 def _simulation(source: Simulation | Scenario, speed: float | None) -> tuple[Simulation, float]:
@@ -350,8 +358,11 @@ def linearise(
         B[axle] = (cols[0] - cols[1]) / (2.0 * eps)
     mujoco.mj_setState(m, d, nominal_state, spec)
     mujoco.mj_forward(m, d)
-    tyres = sim.setups[0].tyres
-    radii = {"front": tyres[0].geometry.rolling_radius, "rear": tyres[2].geometry.rolling_radius}
+    # r_dyn at the static operating point (interpolated where the tyre tabulates it).
+    radii = {
+        "front": sim.static_parameter("geometry.rolling_radius", 0, 0),
+        "rear": sim.static_parameter("geometry.rolling_radius", 0, 2),
+    }
     idx = sim.indices[0]
     com_x = float(d.subtree_com[idx.chassis_body][0])
     front_x = float(d.xpos[idx.body_ids[:2]][:, 0].mean())

@@ -116,6 +116,12 @@ def run(args: argparse.Namespace) -> int:
         "  min wheel load: "
         + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
     )
+    outside = {w: s for w, s in summary["outside_table_load_range_s"].items() if s > 0.0}
+    if outside:
+        print(
+            "  load outside the tyre tables (parameters extrapolated): "
+            + ", ".join(f"{w} {s:.2f} s" for w, s in outside.items())
+        )
     print(
         f"  wrote {out / 'timeseries.csv'}, {out / 'summary.json'}"
         + "".join(f", {p}" for p in plots)

@@ -231,7 +231,8 @@ def test_random_inputs_give_finite_forces_within_friction(
         reference = max(abs(r_omega), abs(v_x))
         expected = (r_omega - v_x) / reference if reference > 0 else 0.0
         assert result.slip[0] == pytest.approx(expected, rel=1e-12, abs=1e-300)
-        if r_omega * v_x >= 0.0:
+        # Signs compared directly: the product of two tiny values underflows to -0.0.
+        if r_omega == 0.0 or v_x == 0.0 or (r_omega > 0.0) == (v_x > 0.0):
             assert -1.0 - 1e-12 <= result.slip[0] <= 1.0 + 1e-12
         assert abs(result.slip_angle[0]) <= math.pi / 2 + 1e-12
 

@@ -82,7 +82,8 @@ def test_two_identical_runs_give_identical_files(runout_run: Path, tmp_path: Pat
 def test_a_run_that_blows_up_keeps_its_data_and_names_time_wheel_quantity(
     tmp_path: Path, capsys
 ) -> None:
-    tyre = Path(__file__).parents[2] / "hohenheim" / "tyres" / "520-70R38.toml"
+    # The 520/70 R38 with constant parameters (as shipped before it had tables).
+    tyre = Path(__file__).parents[1] / "hohenheim" / "constant-520-70R38.toml"
     text = tyre.read_text().replace("vertical = 450e3", "vertical = 1e8")
     assert "vertical = 1e8" in text
     stiff = tmp_path / "stiff.toml"

@@ -1,0 +1,253 @@
+"""Operating conditions on the tractor: inflation pressure and wheel load in the tyres (issue 12).
+
+Oracles: the static deflection ``F_z/c_z(F_z, p)``; the 2-DOF bounce-pitch formula with the
+tyre rates interpolated at the static loads and the pressures (the tangent rate
+``dF/d(dz)`` of the load-deflection curve ``F = c_z(F, p)*dz``).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hohenheim import TyreParams, load_tyre
+from hohenheim.params import params_from_dict
+from sims.analysis import modes as md
+from sims.analysis.metrics import run_summary
+from sims.cli import main
+from sims.scenario import load_scenario
+from sims.simulation import FRONT_TYRE, REAR_TYRE, Simulation, TractorSetup
+from sims.vehicle_model import WHEELS
+
+SPEED = 40.0 / 3.6  # m/s
+REAR_FILE = Path(__file__).resolve().parents[2] / "hohenheim" / "tyres" / "520-70R38.toml"
+
+
+def _load_dependent_rear() -> TyreParams:
+    """The rear tyre with a c_z rising with both load and pressure (a test table)."""
+    data = tomllib.loads(REAR_FILE.read_text())
+    data["stiffness"]["vertical"] = {
+        "load_n": [10e3, 20e3, 30e3],
+        "pressure_pa": [0.8e5, 1.2e5, 1.6e5],
+        "values": [[330e3, 360e3, 380e3], [420e3, 450e3, 480e3], [500e3, 540e3, 590e3]],
+    }
+    return params_from_dict(data, "load-dependent.toml")
+
+
+def _setup(rear: TyreParams, rear_bar: float | None, speed: float = 0.0, **values) -> TractorSetup:
+    front = load_tyre(FRONT_TYRE).with_values(**values)
+    rear = rear.with_values(**values)
+    base = TractorSetup.standard(speed)
+    pressure = (None, None) + ((None, None) if rear_bar is None else (rear_bar * 1e5,) * 2)
+    return TractorSetup((front, front, rear, rear), base.driver, initial_speed=speed).with_pressure(
+        pressure
+    )
+
+
+def tangent_rate(tyre: TyreParams, load: float, pressure: float) -> float:
+    """dF/d(dz) (N/m) of the static load-deflection curve at ``load`` (N), ``pressure`` (Pa)."""
+    h = 1.0  # N
+    dz = tyre.static_deflection(load + h, pressure) - tyre.static_deflection(load - h, pressure)
+    return 2.0 * h / dz
+
+
+# ------------------------------------------------------------------ statics
+@pytest.mark.parametrize("rear_bar", [0.8, 1.0, 1.6])
+def test_static_deflection_is_load_over_the_interpolated_stiffness(rear_bar: float) -> None:
+    rear = _load_dependent_rear()
+    sim = Simulation([_setup(rear, rear_bar)])
+    sim.run(3.0)
+    for j, w in enumerate(WHEELS):
+        state = sim.wheel(w)
+        tyre = sim.setups[0].tyres[j]
+        pressure = sim.setups[0].initial_pressure(j)
+        c_z = tyre.value("stiffness.vertical", state.force[2], pressure)
+        assert state.radial_deflection == pytest.approx(state.force[2] / c_z, rel=1e-6)
+    # The interpolated c_z differs from the operating point's: the test can fail.
+    rl = sim.wheel("rl")
+    assert abs(rl.radial_deflection - rl.force[2] / rear.stiffness.vertical) > 1e-3
+
+
+def test_pressure_programme_moves_the_static_deflection() -> None:
+    """A tyre inflation system lets the rear tyres down from 1.6 to 0.8 bar: the deflection
+    follows to ``F_z/c_z(F_z, 0.8 bar)``."""
+    scenario = load_scenario(
+        "runout",
+        [
+            "speed_kmh=0",
+            "tyres.rear.runout_mm=0",
+            "tyres.rear.pressure_bar=1.6",
+            "tyres.rear.pressure_programme_bar=[[0.5, 1.6], [1.5, 0.8]]",
+        ],
+    )
+    sim = scenario.build()
+    rear = sim.setups[0].tyres[2]
+    sim.run(0.5)
+    rl = sim.wheel("rl")
+    high = rl.force[2] / rear.value("stiffness.vertical", rl.force[2], 1.6e5)
+    assert rl.radial_deflection == pytest.approx(high, rel=1e-3)
+    sim.run(3.5)
+    rl = sim.wheel("rl")
+    low = rl.force[2] / rear.value("stiffness.vertical", rl.force[2], 0.8e5)
+    assert rl.radial_deflection == pytest.approx(low, rel=1e-3)
+    assert low > 1.4 * high  # 540 vs 360 kN/m: the test can fail
+
+
+# ------------------------------------------------------------------ modes vs the 2-DOF oracle
+def _two_dof(sim: Simulation) -> tuple[float, float]:
+    """Bounce and pitch frequencies (Hz) of the 2-DOF oracle with each axle's tyre rate the
+    tangent rate at its static load and pressure."""
+    m, d = sim.model, sim.data
+    mujoco.mj_forward(m, d)
+    idx = sim.indices[0]
+    bodies = [b for b in range(m.nbody) if m.body_rootid[b] == idx.chassis_body]
+    mass = float(sum(m.body_mass[b] for b in bodies))
+    com = sum(m.body_mass[b] * d.xipos[b] for b in bodies) / mass
+    inertia = np.zeros((3, 3))
+    for b in bodies:
+        rot = d.ximat[b].reshape(3, 3)
+        r = d.xipos[b] - com
+        inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
+        inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    a = float(d.xpos[idx.body_ids[:2], 0].mean() - com[0])
+    b = float(com[0] - d.xpos[idx.body_ids[2:], 0].mean())
+    loads = sim.static_wheel_loads()
+    setup = sim.setups[0]
+    kf, kr = (
+        2.0 * tangent_rate(setup.tyres[j], loads[j], setup.initial_pressure(j)) for j in (0, 2)
+    )
+    stiffness = np.array([[kf + kr, kf * a - kr * b], [kf * a - kr * b, kf * a**2 + kr * b**2]])
+    omega2 = np.linalg.eigvals(np.linalg.solve(np.diag([mass, inertia[1, 1]]), stiffness)).real
+    f1, f2 = np.sort(np.sqrt(omega2)) / (2.0 * math.pi)
+    return float(f1), float(f2)
+
+
+@pytest.fixture(scope="module", params=["shipped", "load-dependent"])
+def modes_by_pressure(request) -> dict[float, tuple[Simulation, md.Modes]]:
+    """Undamped modes at 0.8 and 1.6 bar rear: the shipped rear tyre (c_z over pressure only)
+    and one whose c_z rises with the load too."""
+    rear = load_tyre(REAR_TYRE) if request.param == "shipped" else _load_dependent_rear()
+    out = {}
+    for bar in (0.8, 1.6):
+        sim = Simulation([_setup(rear, bar, SPEED, **{"damping.vertical": 0.0})])
+        out[bar] = (sim, md.modal_analysis(sim, SPEED))
+    return out
+
+
+def test_bounce_and_critical_speed_follow_the_two_dof_oracle_over_pressure(
+    modes_by_pressure: dict[float, tuple[Simulation, md.Modes]],
+) -> None:
+    predicted = {}
+    for bar, (sim, modes) in modes_by_pressure.items():
+        f_bounce, f_pitch = _two_dof(sim)
+        predicted[bar] = f_bounce
+        assert modes.frequency("bounce") == pytest.approx(f_bounce, rel=0.02)
+        # Bounce and pitch couple where k_f a != k_r b: the two lowest modes of that pair
+        # (the upper one may be classified "bounce 2") are the oracle's two frequencies.
+        pair = sorted(
+            f
+            for f, name in zip(modes.frequencies_hz, modes.names, strict=True)
+            if name.startswith(("bounce", "pitch"))
+        )[:2]
+        assert pair == pytest.approx([f_bounce, f_pitch], rel=0.02)
+        r_dyn = sim.static_parameter("geometry.rolling_radius", 0, 2)
+        critical = modes.critical_speeds_kmh["rear"]["bounce"]
+        assert critical == pytest.approx(2 * math.pi * r_dyn * f_bounce * 3.6, rel=0.02)
+    # The shift itself: the oracle's ratio, and a clear one (the test can fail).
+    low, high = (modes_by_pressure[bar][1].frequency("bounce") for bar in (0.8, 1.6))
+    assert high / low == pytest.approx(predicted[1.6] / predicted[0.8], rel=0.02)
+    assert high / low > 1.08
+
+
+def test_the_tangent_rate_differs_from_the_secant_here() -> None:
+    """The oracle above needs the load dependence: with this c_z table the tangent rate at
+    the rear static load is well above the secant c_z, so a linearisation that froze c_z at
+    its static value would miss the oracle."""
+    rear = _load_dependent_rear()
+    for pressure in (0.8e5, 1.6e5):
+        secant = rear.value("stiffness.vertical", 22.07e3, pressure)
+        assert tangent_rate(rear, 22.07e3, pressure) > 1.1 * secant
+
+
+# ------------------------------------------------------------------ summary and errors
+def test_summary_records_the_time_outside_the_tables_load_range() -> None:
+    data = tomllib.loads(REAR_FILE.read_text())
+    data["stiffness"]["vertical"] = {"load_n": [21.5e3, 22.5e3], "values": [450e3, 450e3]}
+    narrow = params_from_dict(data, "narrow.toml")
+    sim = Simulation([_setup(narrow, None)], load_scenario("bump").terrain())
+    settle = 0.5
+    recording = sim.run(1.0)
+    summary = run_summary(sim, recording, settle)
+    assert summary["outside_table_load_range_s"] == {w: 0.0 for w in WHEELS}
+    # Standing on the narrow table's range, then a push down on the chassis: the rear loads
+    # swing past 22.5 kN and below 21.5 kN.
+    sim.data.qvel[sim.indices[0].root_dofadr + 2] = -0.2
+    recording = sim.run(1.0)
+    summary = run_summary(sim, recording, settle)
+    outside = summary["outside_table_load_range_s"]
+    assert 0.0 < outside["rl"] <= 1.0 + 1e-9 and outside["rl"] == pytest.approx(outside["rr"])
+    assert outside["fl"] == 0.0  # the front tyre's tables cover its load
+    assert summary["initial_pressure_bar"]["rl"] == pytest.approx(1.2)
+
+
+def test_pressure_outside_the_table_exits_2_without_traceback(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "sims", "run", "runout", "--set", "tyres.rear.pressure_bar=2.0"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    assert done.stderr.count("\n") == 1
+    assert "tyres.rear.pressure_bar = 2 bar is outside the tyre's tables" in done.stderr
+    assert "0.8 to 1.6 bar" in done.stderr and "520-70R38" in done.stderr
+
+
+@pytest.mark.parametrize(
+    ("setting", "words"),
+    [
+        ("tyres.front.pressure_bar=0.9", ["tyres.front.pressure_bar = 0.9", "1.2 to 2 bar"]),
+        (
+            "tyres.rear.pressure_programme_bar=[[2.0, 0.5]]",
+            ["tyres.rear.pressure_programme_bar = 0.5", "0.8 to 1.6 bar"],
+        ),
+        (
+            "tyres.rear.pressure_programme_bar=[[2.0]]",
+            ["tyres.rear.pressure_programme_bar must be [[t_s, bar], ...]"],
+        ),
+    ],
+)
+def test_bad_pressures_are_one_line_errors_naming_the_key(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], setting: str, words: list[str]
+) -> None:
+    code = main(["run", "runout", "--set", setting, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    for word in words:
+        assert word in err
+
+
+def test_pressure_is_sweepable(tmp_path: Path) -> None:
+    """``--vary tyres.rear.pressure_bar=...``: each point runs at its own pressure (near the
+    rear runout resonance the wheel-load swing depends on it), and a pressure outside the
+    table fails that point naming the key."""
+    from sims.analysis.grid import grid
+    from sims.analysis.sweep import run_sweep
+
+    points = grid([40.0], [("tyres.rear.pressure_bar", [0.8, 1.6, 1.9])])
+    result = run_sweep("runout", ["duration_s=3", "settle_s=1.5"], points, tmp_path, jobs=1)
+    low, high, outside = (result.results[p.key] for p in points)
+    assert low["status"] == high["status"] == "ok"
+    assert abs(low["dlc_rl"] - high["dlc_rl"]) > 0.05 * max(low["dlc_rl"], high["dlc_rl"])
+    assert outside["status"] != "ok"
+    assert "tyres.rear.pressure_bar = 1.9" in outside["error"]
