@@ -177,6 +177,42 @@ def runout_sweep(out_root: Path) -> None:
     _cli(["sweep", "runout", "--speeds-kmh", "10:60:2", "--out", str(out_root / "sweep")])
 
 
+#: Rear pressures (bar) and speeds (km/h) of :func:`pressure_sweep`: the shipped 520/70 R38's
+#: table spans 0.8 to 1.6 bar; the modal bounce critical speed moves from about 38 to 44 km/h.
+PRESSURES_BAR = (0.8, 1.2, 1.6)
+PRESSURE_SPEEDS_KMH = "32:52:1"
+PRESSURE_OVERRIDES = ["duration_s=10", "settle_s=4"]
+
+
+def pressure_sweep(out_root: Path) -> None:
+    """The critical speed of rear runout over the rear inflation pressure (0.8 to 1.6 bar):
+    the modal prediction beside the speed sweep, one plot (``out_root/pressure``)."""
+    import json
+
+    from sims.analysis.pressure import critical_speed_over_pressure
+    from sims.cli.arguments import parse_speeds
+    from sims.viz.pressure_plot import plot_critical_speed_over_pressure
+
+    out = out_root / "pressure"
+    rows = critical_speed_over_pressure(
+        "runout",
+        PRESSURES_BAR,
+        parse_speeds(PRESSURE_SPEEDS_KMH),
+        out / "sweep",
+        PRESSURE_OVERRIDES,
+        jobs=2,
+    )
+    (out / "summary.json").write_text(json.dumps([r.to_json() for r in rows], indent=2) + "\n")
+    for r in rows:
+        simulated = "no peak" if r.sweep_kmh is None else f"{r.sweep_kmh:.1f} km/h"
+        print(
+            f"  rear {r.pressure_bar:g} bar: modal {r.excited} {r.modal_kmh[r.excited]:.1f} km/h,"
+            f" sweep (dlc_rl peak) {simulated}"
+        )
+    plot = plot_critical_speed_over_pressure(rows, out / "critical_speed_over_pressure.png")
+    print(f"  -> {plot}, {out / 'summary.json'}")
+
+
 def demo_video(out_root: Path) -> None:
     """6 s of the runout scenario at 40 km/h (the critical speed) as an MP4 and a PNG still,
     480x360, under ``out_root/video``."""
