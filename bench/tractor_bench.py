@@ -3,7 +3,9 @@
 Variants (interleaved over the repeats, medians reported):
 
 - ``coupled``: ``Simulation.step`` (mj_step1, tyre forces into xfrc_applied, drivers, mj_step2,
-  checks), compiled loop;
+  checks), compiled loop, the shipped tyres with their tables over load and pressure;
+- ``coupled, constant tyres``: the same with every tyre parameter constant (the tables
+  dropped), so the cost of the interpolation shows beside it;
 - ``bare mj_step``: MuJoCo's ``mj_step`` of the same model, tyre forces off (state copied from
   the coupled run before each batch), called in a compiled loop (MuJoCo's own cost) and from a
   Python loop;
@@ -16,6 +18,7 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -82,7 +85,21 @@ def coupled_variants(n_tractors: int, steps: int) -> dict[str, Callable[[], floa
             mujoco.mj_step(m, d)
         return (time.perf_counter() - start) / steps
 
-    variants = {"coupled": coupled, "bare mj_step (compiled loop)": bare_compiled}
+    standard = TractorSetup.standard(speed=40 / 3.6)
+    constant = replace(standard, tyres=tuple(t.without_tables() for t in standard.tyres))
+    plain = Simulation([constant] * n_tractors)
+    plain.run(1.0)
+
+    def coupled_constant() -> float:
+        start = time.perf_counter()
+        plain.step(steps)
+        return (time.perf_counter() - start) / steps
+
+    variants = {
+        "coupled": coupled,
+        "coupled, constant tyres": coupled_constant,
+        "bare mj_step (compiled loop)": bare_compiled,
+    }
     variants["bare mj_step (Python loop)"] = bare_python
     if not address or step_addresses() is None:
         del variants["bare mj_step (compiled loop)"]
