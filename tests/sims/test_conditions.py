@@ -166,6 +166,28 @@ def test_bounce_and_critical_speed_follow_the_two_dof_oracle_over_pressure(
     assert high / low > 1.08
 
 
+def test_simulated_critical_speed_over_pressure_follows_the_oracle(tmp_path: Path) -> None:
+    """The runout scenario swept over speed at 0.8 and 1.6 bar rear: the peak of the rear
+    wheel-load swing sits at 2 pi r_dyn f_bounce of the 2-DOF oracle at each pressure (the
+    tyre damping lowers a resonance peak by well under 1 %), and the modal prediction beside it.
+    """
+    from sims.analysis.pressure import critical_speed_over_pressure
+
+    speeds = [34.0, 36.0, 38.0, 40.0, 42.0, 44.0, 46.0, 48.0]
+    rows = critical_speed_over_pressure(
+        "runout", [0.8, 1.6], speeds, tmp_path, ["duration_s=8", "settle_s=3"]
+    )
+    for row in rows:
+        sim = Simulation([_setup(load_tyre(REAR_TYRE), row.pressure_bar)])
+        f_bounce, _ = _two_dof(sim)
+        r_dyn = sim.static_parameter("geometry.rolling_radius", 0, 2)
+        oracle = 2 * math.pi * r_dyn * f_bounce * 3.6
+        assert row.sweep_kmh == pytest.approx(oracle, rel=0.03)
+        assert row.modal_kmh["bounce"] == pytest.approx(oracle, rel=0.02)
+        assert row.excited == "bounce"
+    assert rows[1].sweep_kmh > 1.1 * rows[0].sweep_kmh
+
+
 def test_the_tangent_rate_differs_from_the_secant_here() -> None:
     """The oracle above needs the load dependence: with this c_z table the tangent rate at
     the rear static load is well above the secant c_z, so a linearisation that froze c_z at
