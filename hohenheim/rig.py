@@ -178,9 +178,10 @@ class RigResult:
         np.savetxt(path, data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.9g")
 
 
-def run(tyre: TyreParams, inputs: RigInputs) -> RigResult:
-    """Feed the inputs to one tyre, one step per sample (time step from the time column)."""
-    model = TyreModel([tyre])
+def run(tyre: TyreParams, inputs: RigInputs, pressure: float | None = None) -> RigResult:
+    """Feed the inputs to one tyre, one step per sample (time step from the time column), at
+    inflation ``pressure`` (Pa; default the tyre file's nominal)."""
+    model = TyreModel([tyre], pressure=[pressure])
     n = len(inputs.t)
     out = {c: np.zeros(n) for c in COLUMNS}
     out["t"][:] = inputs.t
