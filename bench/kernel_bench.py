@@ -1,7 +1,9 @@
-"""Tyre kernel time per step: numba-compiled ``step_wheels`` versus the same equations as
-plain Python (``step_wheels.py_func`` inside :func:`hohenheim.kernel.plain_python`), and the
-constant-parameter tyres versus the shipped ones with their tables over wheel load and
-inflation pressure interpolated every step (:func:`hohenheim.conditions.step_wheels`).
+"""Tyre kernel time per step: numba-compiled ``step_wheels`` in the three combined-slip forms
+(the friction ellipse, the default; the first ``independent`` form; the paper's eqs. 4-7),
+and the default form as plain Python (``step_wheels.py_func`` inside
+:func:`hohenheim.kernel.plain_python`); all with constant parameters, and beside them the
+default form with the shipped tyres' tables over wheel load and inflation pressure
+interpolated every step (``tables``: :func:`hohenheim.conditions.step_wheels`).
 
 Inputs are realistic rolling states (10-40 km/h, a few percent slip, small slip angles,
 15-30 kN loads, both shipped tyres), with the deflections settled first. All variants are
@@ -18,18 +20,31 @@ import numpy as np
 
 from hohenheim import conditions, kernel, load_tyre, pack_params
 
-TITLE = "tyre kernel: step_wheels per physics step, numba vs plain Python, constant vs tables"
+TITLE = (
+    "tyre kernel: step_wheels per physics step, combined-slip forms, numba vs plain Python, "
+    "constant parameters vs tables"
+)
 DT = 0.002  # s
 WHEEL_COUNTS = (4, 128)
 REPEATS = 15
 BATCH_SECONDS = 0.02  # target duration of one timed batch
 
 
-def rolling_problem(n: int, seed: int = 0, tabulated: bool = False) -> tuple:
-    """Packed ``params, tables, inputs, state, out, bank`` for ``n`` wheels rolling on a road;
-    ``tabulated``: the shipped tyres with their tables (else constant at the operating point)."""
+#: The combined-slip forms timed (compiled); the first is the default and is also timed as
+#: plain Python.
+FORMS = ("ellipse", "independent", "paper")
+
+
+def rolling_problem(n: int, seed: int = 0, form: str = "ellipse", tabulated: bool = False) -> tuple:
+    """Packed ``params, tables, inputs, state, out, bank`` for ``n`` wheels rolling on a road,
+    in combined-slip form ``form`` (the same inputs for every form); ``tabulated``: the shipped
+    tyres with their tables (``bank``: :meth:`hohenheim.conditions.OperatingTables.bundle`),
+    else every parameter constant at the operating point."""
     rng = np.random.default_rng(seed)
-    tyres = [load_tyre("520-70R38"), load_tyre("420-70R28")]
+    tyres = [
+        load_tyre(name).with_values(**{"tyre_ground.combined_slip": form})
+        for name in ("520-70R38", "420-70R28")
+    ]
     if not tabulated:
         tyres = [t.without_tables() for t in tyres]
     wheels = [tyres[i % 2] for i in range(n)]
@@ -50,6 +65,12 @@ def rolling_problem(n: int, seed: int = 0, tabulated: bool = False) -> tuple:
     for _ in range(1000):  # settle the deflections (2 s)
         conditions.step_wheels(params, tables, bank, inputs, state, DT, out)
     return params, tables, inputs, state, out, bank
+
+
+def _copy(problem: tuple) -> tuple:
+    """A copy of a problem (the bank's arrays too)."""
+    *arrays, bank = problem
+    return (*(a.copy() for a in arrays), tuple(a.copy() for a in bank))
 
 
 def _batch(step: Callable[..., None], problem: tuple, steps: int) -> float:
@@ -85,41 +106,46 @@ def _python(problem: tuple, steps: int) -> float:
 
 def run() -> None:
     """Print the table of times (us per step) and ratios."""
-    variants = {"numba": _compiled, "tables": _with_tables, "python": _python}
+    variants: dict[str, tuple[Callable[..., float], str]] = {
+        **{form: (_compiled, form) for form in FORMS},
+        "tables": (_with_tables, FORMS[0]),
+        "python": (_python, FORMS[0]),
+    }
     problems = {
-        (name, n): rolling_problem(n, tabulated=name == "tables")
-        for name in variants
+        (name, n): rolling_problem(n, form=form, tabulated=name == "tables")
+        for name, (_, form) in variants.items()
         for n in WHEEL_COUNTS
     }
-    # Calibrate batch sizes (also warms up both paths).
+    # Calibrate batch sizes (also warms up every path).
     steps: dict[tuple[str, int], int] = {}
     for (name, n), problem in problems.items():
-        per_step = variants[name](problem, 3)
+        per_step = variants[name][0](_copy(problem), 3)
         steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
-    own = problems
-    samples: dict[tuple[str, int], list[float]] = {key: [] for key in own}
+    samples: dict[tuple[str, int], list[float]] = {key: [] for key in problems}
     for _ in range(REPEATS):
         for n in WHEEL_COUNTS:
-            for name, fn in variants.items():
-                samples[(name, n)].append(fn(own[(name, n)], steps[(name, n)]))
+            for name, (fn, _) in variants.items():
+                samples[(name, n)].append(fn(problems[(name, n)], steps[(name, n)]))
     median = {key: statistics.median(v) * 1e6 for key, v in samples.items()}  # us
 
     print(f"dt {DT} s, {REPEATS} interleaved repeats of ~{1e3 * BATCH_SECONDS:.0f} ms batches")
+    print("numba us per wheel and step, by combined-slip form; python: the default form")
+    print("tables: the default form with the shipped tyres' tables (4 per tyre, 3x3 nodes)")
+    header = "".join(f"  {form:>11}" for form in FORMS)
     print(
-        f"{'wheels':>6}  {'numba us/step':>13}  {'tables us/step':>14}  {'tables/numba':>12}  "
-        f"{'python us/step':>14}  {'python/numba':>12}  {'numba us/wheel':>14}"
+        f"{'wheels':>6}{header}  {'ellipse/indep':>13}  {'paper/indep':>11}  "
+        f"{'tables':>9}  {'tables/ellipse':>14}  {'python':>9}  {'python/numba':>12}"
     )
     for n in WHEEL_COUNTS:
-        c, t, p = median[("numba", n)], median[("tables", n)], median[("python", n)]
+        per_wheel = {name: median[(name, n)] / n for name in variants}
+        cells = "".join(f"  {per_wheel[form]:>11.4f}" for form in FORMS)
         print(
-            f"{n:>6}  {c:>13.2f}  {t:>14.2f}  {t / c:>12.2f}  {p:>14.1f}  {p / c:>12.0f}  "
-            f"{c / n:>14.3f}"
+            f"{n:>6}{cells}  {per_wheel['ellipse'] / per_wheel['independent']:>13.2f}  "
+            f"{per_wheel['paper'] / per_wheel['independent']:>11.2f}  "
+            f"{per_wheel['tables']:>9.4f}  {per_wheel['tables'] / per_wheel['ellipse']:>14.2f}  "
+            f"{per_wheel['python']:>9.2f}  {per_wheel['python'] / per_wheel['ellipse']:>12.0f}"
         )
-    print(
-        "numba: constant parameters (kernel.step_wheels); tables: the shipped tyres' tables "
-        "(4 per tyre, 3x3 nodes) interpolated per wheel and step (conditions.step_wheels)"
-    )
     lo, hi = WHEEL_COUNTS[0], WHEEL_COUNTS[-1]
-    for name in variants:
+    for name in ("ellipse", "tables", "python"):
         ratio = median[(name, hi)] / median[(name, lo)]
         print(f"{name}: {hi}-wheel / {lo}-wheel time = {ratio:.1f} (wheel ratio {hi / lo:.0f})")
