@@ -45,9 +45,11 @@ def tyre(form: str, name: str = "520-70R38"):
 
 @pytest.fixture(scope="module")
 def measured(tmp_path_factory):
-    """The 520/70 R38 with tabulated curves (friction-ellipse form)."""
+    """The 520/70 R38 with tabulated curves (friction-ellipse form; its parameters constant, as
+    a measured curve cannot sit beside tables of the peaks)."""
     path = tmp_path_factory.mktemp("tyres") / "measured.toml"
-    path.write_text((TYRES / "520-70R38.toml").read_text() + MEASURED_CURVES)
+    constant = Path(__file__).parent / "constant-520-70R38.toml"
+    path.write_text(constant.read_text() + MEASURED_CURVES)
     return load_tyre(path)
 
 
@@ -288,7 +290,6 @@ def test_no_step_leaves_the_friction_ellipse(steps, first, dt, f_x, f_y, which, 
     and the spring force of the new state lie in the friction ellipse (to rounding)."""
     params = measured if which == "measured" else load_tyre(which)
     assert params.tyre_ground.combined_slip == "ellipse"
-    row = pack_params([params])[0][0]
     model = TyreModel([params])
     model.state[0] = [f_x, f_y]
     current = first
@@ -301,6 +302,8 @@ def test_no_step_leaves_the_friction_ellipse(steps, first, dt, f_x, f_y, which, 
         if grip <= 0.0:
             assert result.force_x[0] == 0.0 and result.force_y[0] == 0.0
             continue
+        # The parameters of this step (the shipped tyres' peaks are tabulated over the load).
+        row = model.params[0]
         half_x, half_y = row[kernel.P_MU_X] * grip, row[kernel.P_MU_Y] * grip
         assert math.hypot(result.force_x[0] / half_x, result.force_y[0] / half_y) <= 1 + 1e-12
         if grip < 1e-250:  # the deflections are subnormal: the spring law loses its digits
