@@ -125,14 +125,15 @@ def _check_early(args: argparse.Namespace) -> None:
 
 
 def _check_combinations(scenario: Any, varies: list[tuple[str, list[Any]]]) -> None:
-    """Every combination of the ``--vary`` values builds its tyres and driver (tyre files
-    found, their values in range) before the first point runs."""
+    """Every combination of the ``--vary`` values builds its tyres, their pressures and the
+    driver (tyre files found, their values in range, the pressures within the tyres' tables)
+    before the first point runs."""
     import itertools
 
     keys = [k for k, _ in varies]
     for combo in itertools.product(*(values for _, values in varies)):
         combination = scenario.with_overrides(dict(zip(keys, combo, strict=True)))
-        combination.tyres()
+        combination.pressure_programmes(combination.tyres())
         combination.driver()
 
 

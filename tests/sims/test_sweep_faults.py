@@ -42,6 +42,10 @@ def _error(capsys: pytest.CaptureFixture[str]) -> str:
         (["--vary", "tyres.rear.runout_mm="], ["runout_mm", "empty"]),
         (["--vary", "tyres.rear.runout_mm=1,,2"], ["runout_mm", "value 2", "empty"]),
         (["--vary", "tyres.rear.file=520-70R38,nope"], ["tyres.rear.file", "nope"]),
+        (
+            ["--vary", "tyres.rear.pressure_bar=0.8,2.5"],
+            ["tyres.rear.pressure_bar = 2.5", "0.8 to 1.6 bar"],
+        ),
         (["--resume", "--overwrite"], ["--resume", "--overwrite"]),
     ],
 )
