@@ -212,6 +212,15 @@ class TyreParams:
             return float(getattr(getattr(self, group), key))
         return table.at(load, self._pressure(pressure))
 
+    def at_conditions(self, load: float, pressure: float | None = None) -> TyreParams:
+        """A copy with every tabulated parameter constant at ``load`` (N) and ``pressure`` (Pa;
+        default nominal): the tyre as the kernel sees it at those conditions."""
+        groups: dict[str, dict[str, float]] = {}
+        for table in self.tables:
+            groups.setdefault(table.group, {})[table.key] = table.at(load, self._pressure(pressure))
+        replaced = {g: dataclasses.replace(getattr(self, g), **v) for g, v in groups.items()}
+        return dataclasses.replace(self, tables=(), **replaced)
+
     def without_tables(self) -> TyreParams:
         """A copy with every tabulated parameter constant at its operating-point value."""
         return dataclasses.replace(self, tables=())

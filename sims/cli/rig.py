@@ -63,10 +63,27 @@ def _check_samples(duration: float, dt: float) -> None:
         )
 
 
+def pressure_option(args: argparse.Namespace, tyre: TyreParams) -> float | None:
+    """``--pressure-bar`` in Pa (``None``: the tyre file's nominal), within the tyre's tables."""
+    if args.pressure_bar is None:
+        return None
+    low, high = tyre.pressure_range()
+    if not math.isfinite(low):
+        raise UserError(
+            f"--pressure-bar = {args.pressure_bar:g}: the tyre {tyre.source} has no tables over "
+            "inflation pressure"
+        )
+    check_range("--pressure-bar", args.pressure_bar, low / 1e5, high / 1e5, "bar (the tables)")
+    return args.pressure_bar * 1e5
+
+
 def _common(args: argparse.Namespace) -> tuple[TyreParams, float, float]:
+    """The tyre at the rig's constant wheel load and pressure (tabulated parameters read
+    there), the load (N) and the time step (s)."""
     dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
     load = check_range("--wheel-load-n", args.wheel_load_n, 0.0, 2e5, "N", low_open=True)
-    return load_tyre_option(args.tyre), load, dt
+    tyre = load_tyre_option(args.tyre)
+    return tyre.at_conditions(load, pressure_option(args, tyre)), load, dt
 
 
 def _speed(value_kmh: float) -> float:
@@ -159,6 +176,7 @@ def resample(inputs: rig.RigInputs, dt: float) -> rig.RigInputs:
 def cmd_csv(args: argparse.Namespace) -> int:
     """``rig csv``: replay a measurement file (t, v_x, v_y, omega, F_z in SI units)."""
     tyre = load_tyre_option(args.tyre)
+    pressure = pressure_option(args, tyre)
     inputs = rig.read_measurement(args.file)
     if args.dt is not None:
         dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
@@ -173,7 +191,7 @@ def cmd_csv(args: argparse.Namespace) -> int:
             )
     if len(inputs.t) > MAX_SAMPLES:
         raise UserError(f"{args.file}: {len(inputs.t)} samples; at most {MAX_SAMPLES:g} allowed")
-    result = rig.run(tyre, inputs)
+    result = rig.run(tyre, inputs, pressure)
     title = f"csv {tyre.name}: {Path(args.file).name}, {len(inputs.t)} samples"
     paths = write_outputs(result, args.out, title, sweep=True)
     fx, fy = result["F_x"], result["F_y"]
@@ -199,6 +217,13 @@ def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
         default=DEFAULT_TYRE,
         metavar="NAME_OR_PATH",
         help=f"shipped tyre ({', '.join(shipped_tyres())}) or path to a tyre TOML file",
+    )
+    common.add_argument(
+        "--pressure-bar",
+        type=float,
+        default=None,
+        metavar="BAR",
+        help="inflation pressure, within the tyre's tables (default: the file's nominal)",
     )
     if with_load_and_dt:
         common.add_argument(

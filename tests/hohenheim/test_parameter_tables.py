@@ -266,3 +266,19 @@ def test_override_of_a_tabulated_parameter_makes_it_constant():
     assert rear.table("stiffness.vertical") is None
     assert rear.value("stiffness.vertical", 30e3, 0.8e5) == 500e3
     assert rear.table("tyre_ground.longitudinal_peak") is not None
+
+
+def test_at_conditions_is_the_tyre_the_kernel_sees_there():
+    rear = load_tyre("520-70R38")
+    fixed = rear.at_conditions(14e3, 0.9e5)
+    assert fixed.tables == ()
+    for table in rear.tables:
+        group, key = table.group, table.key
+        assert getattr(getattr(fixed, group), key) == rear.value(table.name, 14e3, 0.9e5)
+    # The kernel's rows: the horizontal parameters set in a step at 14 kN, c_z in the vertical
+    # force at the deflection carrying 14 kN.
+    model = TyreModel([rear], pressure=[0.9e5])
+    model.step([2.0], [-0.1], [2.5], [14e3], 0.002)
+    height = rear.geometry.unloaded_radius - rear.static_deflection(14e3, 0.9e5)
+    model.vertical(np.array([height]), np.zeros(1), np.zeros(1), np.zeros(1))
+    np.testing.assert_array_equal(model.params, TyreModel([fixed]).params)

@@ -273,3 +273,43 @@ def test_pressure_is_sweepable(tmp_path: Path) -> None:
     assert abs(low["dlc_rl"] - high["dlc_rl"]) > 0.05 * max(low["dlc_rl"], high["dlc_rl"])
     assert outside["status"] != "ok"
     assert "tyres.rear.pressure_bar = 1.9" in outside["error"]
+
+
+# ------------------------------------------------------------------ the rig at a pressure
+def test_rig_at_a_pressure_and_load_follows_the_interpolated_curve(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``tractor-sim rig steer-ramp --pressure-bar 0.9 --wheel-load-n 14000``: the final lateral
+    force is the curve with mu_y interpolated at 14 kN and 0.9 bar, and the summary says so."""
+    out = tmp_path / "ramp"
+    argv = ["rig", "steer-ramp", "--speed-kmh", "2", "--steer-rate-deg-s", "5"]
+    argv += ["--final-angle-deg", "8", "--wheel-load-n", "14000", "--pressure-bar", "0.9"]
+    assert main([*argv, "--out", str(out)]) == 0
+    rear = load_tyre(REAR_TYRE)
+    mu = rear.value("tyre_ground.lateral_peak", 14e3, 0.9e5)
+    assert abs(mu - rear.tyre_ground.lateral_peak) > 0.02  # the test can fail
+    k_y = rear.tyre_ground.lateral_shape
+    expected = 14e3 * mu * (1.0 - math.exp(-k_y * math.radians(8.0)))
+    with (out / "timeseries.csv").open() as handle:
+        header = handle.readline().strip().split(",")
+        last = handle.readlines()[-1].strip().split(",")
+    assert float(last[header.index("F_y")]) == pytest.approx(expected, rel=0.01)
+    assert f"characteristic curve {expected:.1f} N" in capsys.readouterr().out
+
+
+def test_rig_pressure_outside_the_table_is_an_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["rig", "steer-ramp", "--pressure-bar", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "--pressure-bar = 3" in err and "[0.8, 1.6] bar" in err and err.count("\n") == 1
+
+
+def test_pressure_plot_writes_a_png(tmp_path: Path) -> None:
+    from sims.analysis.pressure import PressurePoint
+    from sims.viz.pressure_plot import plot_critical_speed_over_pressure
+
+    rows = [
+        PressurePoint(0.8, {"bounce": 38.3, "pitch": 52.5}, "bounce", 38.2, 0.4),
+        PressurePoint(1.6, {"bounce": 44.4, "pitch": 55.5}, "bounce", None, None),
+    ]
+    path = plot_critical_speed_over_pressure(rows, tmp_path / "p.png")
+    assert path.read_bytes().startswith(b"\x89PNG") and path.stat().st_size > 5000
