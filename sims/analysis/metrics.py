@@ -185,8 +185,9 @@ def run_summary(
     if iso:
         out["iso2631"] = iso
     out["wheel_loads"] = wheel_load_measures(r, window, static)
-    # Inflation pressures at the start (bar) and the time each wheel's load spent outside
-    # its tyre tables' load range (there the tabulated parameters are extrapolated, clamped).
+    # Inflation pressures at the start (bar) and the time (s, over the whole run, not only the
+    # analysis window) each wheel's load spent outside its tyre tables' load range: there the
+    # tabulated parameters are extrapolated (clamped). A lifted wheel (load 0) counts.
     out["initial_pressure_bar"] = {
         w: sim.setups[tractor].initial_pressure(j) / 1e5 for j, w in enumerate(WHEELS)
     }
