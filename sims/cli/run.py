@@ -100,7 +100,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from sims.viz.run_plot import plot_run, run_title
 
-        plots = plot_run(columns, run_title(scenario, overrides), out)
+        tractor = sim.setups[0].tractor
+        seat = tractor.seat if tractor.suspended_seat else None
+        title = run_title(scenario, overrides)
+        plots = plot_run(columns, title, out, seat=seat, settle=scenario.settle)
     duration, mass = summary["duration_s"], summary["mass_kg"]
     print(f"{scenario.name}: {duration:.1f} s simulated, mass {mass:.0f} kg")
     speed, moved = summary["final_speed_kmh"], summary["displacement_m"]
@@ -116,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
     )
     if "iso2631" in summary:
         print(f"  ISO 2631-1 vector sum a_v = {summary['iso2631']['av_vector_sum']:.3f} m/s^2")
+    if sim.setups[0].tractor.suspended_seat and summary.get("seat_value") is not None:
+        print(f"  SEAT value (ISO 10326-1, cushion over floor) = {summary['seat_value']:.2f}")
     print(
         "  min wheel load: "
         + ", ".join(f"{w} {v['min_n'] / 1e3:.1f} kN" for w, v in summary["wheel_loads"].items())
