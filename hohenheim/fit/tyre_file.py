@@ -4,10 +4,17 @@ Only the value (and comment) of each fitted or fixed key changes; every other li
 key stays as in the start file, so keys this module does not know pass through. Each fitted
 value is commented with its 95 % interval and the files it came from. The result is checked by
 loading it back with the same validation as :func:`hohenheim.params.load_tyre`.
+
+A fitted key the start file tabulates over wheel load and inflation pressure (a
+``[group.key]`` sub-table) keeps the start file's trends: its table is scaled so that its value
+at the fit's reference conditions (the measurements' mean wheel load and the nominal pressure)
+is the fitted value, and written as a new sub-table at the end of the file (the old one is
+dropped). Fitting the trends themselves needs measurements at several loads and pressures.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
@@ -16,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from hohenheim.fit.solve import FitResult
+from hohenheim.operating import ParameterTable
 from hohenheim.params import SCHEMA, ParameterError, TyreParams, params_from_dict
 
 _TABLE = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
@@ -61,9 +69,34 @@ def number(value: float) -> str:
     return text if any(c in text for c in ".e") else text + ".0"
 
 
-def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], name: str) -> str:
+def table_text(table: ParameterTable, comment: str) -> list[str]:
+    """A parameter table as TOML lines (``[group.key]``, its axes and values)."""
+    lines = [f"[{table.name}]  # {comment}"]
+    if table.load:
+        lines.append(f"load_n = [{', '.join(number(v) for v in table.load)}]")
+    if table.pressure:
+        lines.append(f"pressure_pa = [{', '.join(number(v) for v in table.pressure)}]")
+    rows = [f"[{', '.join(number(v) for v in row)}]" for row in table.values]
+    if table.load and table.pressure:
+        lines += ["values = [", *(f"  {row}," for row in rows), "]"]
+    elif table.load:
+        lines.append(f"values = {rows[0]}")
+    else:
+        lines.append(f"values = [{', '.join(number(row[0]) for row in table.values)}]")
+    return lines
+
+
+def edit(
+    text: str,
+    values: Mapping[str, float],
+    comments: Mapping[str, str],
+    name: str,
+    tables: Mapping[str, ParameterTable] | None = None,
+) -> str:
     """``text`` with each ``group.key`` of ``values`` set (and its comment replaced by
-    ``comments[key]``) and the top-level ``name`` set to ``name``."""
+    ``comments[key]``) and the top-level ``name`` set to ``name``. A key of ``tables`` (given
+    in ``text`` as a ``[group.key]`` sub-table) gets that table instead, appended at the end."""
+    tables = tables or {}
     table = ""
     done: set[str] = set()
     named = False
@@ -72,7 +105,10 @@ def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], na
         header = _TABLE.match(line)
         if header:
             table = header.group(1)
-            out.append(line)
+            if table not in tables:
+                out.append(line)
+            continue
+        if table in tables:  # the old table's lines are dropped
             continue
         match = _KEY.match(line)
         if match and table == "" and match.group(2) == "name":
@@ -91,6 +127,9 @@ def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], na
             done.add(full)
             continue
         out.append(line)
+    for full, new in tables.items():
+        out += ["", *table_text(new, comments[full])]
+        done.add(full)
     missing = [k for k in values if k not in done]
     if missing:
         raise ParameterError(
@@ -102,8 +141,18 @@ def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], na
     return "\n".join(out) + "\n"
 
 
-def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
-    """The fitted tyre file's text for ``result`` (fitted from the files ``sources``)."""
+def scaled_table(table: ParameterTable, value: float, load: float, pressure: float):
+    """``table`` scaled so that its value at ``load`` (N), ``pressure`` (Pa) is ``value``."""
+    factor = value / table.at(load, pressure)
+    rows = tuple(tuple(v * factor for v in row) for row in table.values)
+    return dataclasses.replace(table, values=rows), factor
+
+
+def fitted_text(
+    result: FitResult, sources: Sequence[str], reference_load: float | None = None
+) -> str:
+    """The fitted tyre file's text for ``result`` (fitted from the files ``sources``, whose
+    mean wheel load is ``reference_load``, N; default the start file's operating point)."""
     start = result.start_tyre
     values: dict[str, float] = {e.name: e.value for e in result.estimates}
     files = ", ".join(sources)
@@ -135,22 +184,47 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
                 ):
                     values[full] = float(mine)
                     comments[full] = "the fit's start value (differs from the start file)"
+    tables = {}
+    on_start = params_from_dict(tomllib.loads(text), start.source) if text is not None else None
+    load, pressure = _reference(start if on_start is None else on_start, reference_load)
+    for full in list(values):
+        original = on_start.table(full) if on_start is not None else None
+        if original is None:
+            continue
+        tables[full], factor = scaled_table(original, values[full], load, pressure)
+        comments[full] += (
+            f"; the start file's table scaled by {factor:.6g} to the fitted value at "
+            f"{load:g} N, {pressure:g} Pa (its trends over load and pressure ASSUMED as there)"
+        )
     header = [
         f"# Fitted by tractor-sim fit from {files} (loss {result.loss}),",
         f"# starting from {start.source}. Values not marked FITTED or FIXED are the start file's.",
     ]
-    body = edit(text if text is not None else render(start), values, comments, name)
+    body = edit(text if text is not None else render(start), values, comments, name, tables)
     return "\n".join(header) + "\n" + body
 
 
-def write_fitted(result: FitResult, path: str | Path, sources: Sequence[str]) -> Path:
-    """Write the fitted tyre file to ``path`` and check it loads back with the fitted values."""
+def _reference(tyre: TyreParams, load: float | None) -> tuple[float, float]:
+    """The conditions (N, Pa) a fitted constant belongs to."""
+    point = tyre.operating_point
+    default_load = point.load if point is not None else 0.0
+    return (default_load if load is None else load), tyre._pressure(None)
+
+
+def write_fitted(
+    result: FitResult,
+    path: str | Path,
+    sources: Sequence[str],
+    reference_load: float | None = None,
+) -> Path:
+    """Write the fitted tyre file to ``path`` and check it loads back with the fitted values
+    (a tabulated one at ``reference_load``, N, see :func:`fitted_text`)."""
     path = Path(path)
-    text = fitted_text(result, sources)
+    text = fitted_text(result, sources, reference_load)
     loaded = params_from_dict(tomllib.loads(text), str(path))
+    load, pressure = _reference(loaded, reference_load)
     for e in result.estimates:
-        group, key = e.name.split(".", 1)
-        back = float(getattr(getattr(loaded, group), key))
+        back = loaded.value(e.name, load, pressure)
         if not math.isclose(back, e.value, rel_tol=1e-9, abs_tol=1e-300):
             raise ParameterError(f"{path}: {e.name} reads back as {back!r}, not {e.value!r}")
     path.write_text(text)

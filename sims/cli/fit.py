@@ -80,14 +80,29 @@ def _print_warnings(warnings: Sequence[str]) -> None:
         print(f"  warning: {w}")
 
 
+def mean_load(measurements: Sequence[Any]) -> float | None:
+    """The measurements' mean wheel load (N): the conditions a fitted constant belongs to (a
+    parameter the start file tabulates over load is written as its table scaled to it)."""
+    loads = [
+        m.inputs.wheel_load if m.inputs is not None else m.channels.get("F_z") for m in measurements
+    ]
+    loads = [np.asarray(x) for x in loads if x is not None]
+    return float(np.mean(np.concatenate(loads))) if loads else None
+
+
 def write_fit(
-    result: FitResult, out: Path, sources: Sequence[str], title: str
+    result: FitResult,
+    out: Path,
+    sources: Sequence[str],
+    title: str,
+    reference_load: float | None = None,
 ) -> tuple[Path, Path, Path]:
-    """Write the fitted tyre file, ``fit.json`` and ``fit.png`` into ``out`` (created)."""
+    """Write the fitted tyre file, ``fit.json`` and ``fit.png`` into ``out`` (created);
+    ``reference_load`` (N): see :func:`hohenheim.fit.tyre_file.fitted_text`."""
     from sims.viz.fit_plot import plot_fit  # matplotlib only when plotting
 
     out.mkdir(parents=True, exist_ok=True)
-    toml = write_fitted(result, out / fitted_file_name(result.start_tyre), sources)
+    toml = write_fitted(result, out / fitted_file_name(result.start_tyre), sources, reference_load)
     json_path = write_json(fit_dict(result, str(toml)), out / "fit.json")
     png = plot_fit(result.files, out / "fit.png", title, "fitted")
     return toml, json_path, png
@@ -147,7 +162,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     title = f"fit of {tyre.name} to {', '.join(sources)} ({args.loss})"
     print(title)
     print_fit(result)
-    paths = write_fit(result, out, sources, title)
+    paths = write_fit(result, out, sources, title, mean_load(measurements))
     print(f"  wrote {paths[0]}, {paths[1]} and {paths[2]}")
     return 0
 
@@ -298,7 +313,9 @@ def demo_fit(out_root: Path) -> None:
     )
     print_fit(result, PAPER_VALUES)
     sources = [m.name for m in measurements]
-    toml, json_path, png = write_fit(result, out, sources, f"fit of {DEMO_TYRE} (synthetic)")
+    toml, json_path, png = write_fit(
+        result, out, sources, f"fit of {DEMO_TYRE} (synthetic)", mean_load(measurements)
+    )
     check = predict(result.tyre, [read_measurement(paths[held_out])])
     channel = next(c for c in check.files[0].channels if c.name == "F_y")
     print(

@@ -79,3 +79,36 @@ def test_replay_forces_equal_the_rig_run_sample_by_sample() -> None:
     np.testing.assert_array_equal(batch[1, :, 0], alone["F_x"])
     np.testing.assert_array_equal(batch[1, :, 1], alone["F_y"])
     assert not np.array_equal(batch[0, :, 1], alone["F_y"])
+
+
+def test_a_tabulated_parameter_is_written_as_its_table_scaled_to_the_fit(tmp_path: Path) -> None:
+    """The shipped tyre tabulates mu_y over load and pressure. Data at 14 kN from a tyre whose
+    mu_y table is the shipped one times 1.1: the fit finds mu_y(14 kN) of that tyre, and the
+    written file holds the shipped table scaled by 1.1 (its trends kept), loading back with the
+    fitted value at 14 kN."""
+    import dataclasses
+
+    from hohenheim.rig import steer_ramp as ramp
+
+    shipped = load_tyre("520-70R38")
+    table = shipped.table("tyre_ground.lateral_peak")
+    scaled = dataclasses.replace(
+        table, values=tuple(tuple(1.1 * v for v in row) for row in table.values)
+    )
+    truth = dataclasses.replace(
+        shipped, tables=tuple(scaled if t is table else t for t in shipped.tables)
+    )
+    inputs = ramp(truth, 2 / 3.6, math.radians(10.0), math.radians(8.0), 14e3, 0.005, hold=2.0)
+    data = measure(truth, inputs, "ramp14.csv")
+    result = fit([data], shipped.with_values(**{"tyre_ground.lateral_peak": 0.6}), params=["mu_y"])
+    expected = scaled.at(14e3, 1.2e5)
+    assert result.estimate("mu_y").value == pytest.approx(expected, rel=1e-4)
+    path = write_fitted(result, tmp_path / "fitted.toml", ["ramp14.csv"], reference_load=14e3)
+    loaded = load_tyre(path)
+    back = loaded.table("tyre_ground.lateral_peak")
+    assert back is not None and back.load == table.load and back.pressure == table.pressure
+    np.testing.assert_allclose(back.values, scaled.values, rtol=1e-4)
+    assert loaded.value("tyre_ground.lateral_peak", 14e3) == pytest.approx(
+        result.estimate("mu_y").value, rel=1e-9
+    )
+    assert "scaled by" in path.read_text()
