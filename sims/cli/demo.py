@@ -23,6 +23,7 @@ from pathlib import Path
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
+from sims.cli.help import plain
 from sims.cli.rig import KMH
 from sims.errors import UserError
 
@@ -257,12 +258,24 @@ def tyre_fit(out_root: Path) -> None:
     demo_fit(out_root)
 
 
+def tractor_configurations(out_root: Path) -> None:
+    """Standard, front ballast, plough, front suspension, suspended seat: resonances."""
+    from sims.cli.demo_configurations import configurations_demo
+
+    configurations_demo(out_root)
+
+
 STEPS: list[Step] = [
     Step("rig", "single wheel tester: the paper's Figures 5 and 6", rig_paper_manoeuvres),
     Step("combined-slip", "combined slip: the friction-ellipse form", combined_slip_forms),
     Step("fit", "tyre parameters from synthetic rig data, 30 % off at the start", tyre_fit),
     Step("runout", "the tractor at 40 km/h with 5 mm rear runout", tractor_runout),
     Step("sweep", "speed sweep for the critical velocity (runout)", runout_sweep),
+    Step(
+        "configurations",
+        "rear-runout resonance of the tractor configurations",
+        tractor_configurations,
+    ),
     Step("video", "video of the tractor at the critical speed (runout)", demo_video),
 ]
 
@@ -270,7 +283,7 @@ STEPS: list[Step] = [
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo steps; returns the exit code."""
     parser = argparse.ArgumentParser(
-        prog="python -m sims.cli.demo", description=__doc__.split("\n")[0]
+        prog="python -m sims.cli.demo", description=plain(__doc__.split("\n")[0])
     )
     parser.add_argument("--out", default="out", metavar="DIR", help="output root (created)")
     parser.add_argument(
@@ -281,6 +294,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     out_root = Path(args.out)
+    from sims.cli.progress import announce_compilation
+
+    announce_compilation()
     try:
         out_root.mkdir(parents=True, exist_ok=True)
         for step in STEPS:
