@@ -29,7 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def _value(value: Any) -> str:
+def _value(value: Any, section: str = "") -> str:
+    if value is None and section.startswith("tyres."):  # the tyre file's nominal pressure
+        return "(tyre file's)"
     if value is None:  # tractor.<part> keys: the tractor file's value unless set
         return "(tractor's)"
     if isinstance(value, bool):
@@ -68,7 +70,8 @@ def key_rows(section: str | None = None) -> list[tuple[str, str, str, str, str]]
             else:
                 allowed = "text" if spec.kind is str else "list"
             dotted = f"{name}.{key}" if name else key
-            rows.append((dotted, _value(spec.default), allowed, key_unit(key, spec), spec.meaning))
+            default = _value(spec.default, name)
+            rows.append((dotted, default, allowed, key_unit(key, spec), spec.meaning))
     return rows
 
 
