@@ -1,7 +1,9 @@
 """Tyre kernel time per step: numba-compiled ``step_wheels`` in the three combined-slip forms
 (the friction ellipse, the default; the first ``independent`` form; the paper's eqs. 4-7),
 and the default form as plain Python (``step_wheels.py_func`` inside
-:func:`hohenheim.kernel.plain_python`).
+:func:`hohenheim.kernel.plain_python`); all with constant parameters, and beside them the
+default form with the shipped tyres' tables over wheel load and inflation pressure
+interpolated every step (``tables``: :func:`hohenheim.conditions.step_wheels`).
 
 Inputs are realistic rolling states (10-40 km/h, a few percent slip, small slip angles,
 15-30 kN loads, both shipped tyres), with the deflections settled first. All variants are
@@ -16,9 +18,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hohenheim import kernel, load_tyre, pack_params
+from hohenheim import conditions, kernel, load_tyre, pack_params
 
-TITLE = "tyre kernel: step_wheels per physics step, combined-slip forms, numba vs plain Python"
+TITLE = (
+    "tyre kernel: step_wheels per physics step, combined-slip forms, numba vs plain Python, "
+    "constant parameters vs tables"
+)
 DT = 0.002  # s
 WHEEL_COUNTS = (4, 128)
 REPEATS = 15
@@ -30,15 +35,21 @@ BATCH_SECONDS = 0.02  # target duration of one timed batch
 FORMS = ("ellipse", "independent", "paper")
 
 
-def rolling_problem(n: int, seed: int = 0, form: str = "ellipse") -> tuple[np.ndarray, ...]:
-    """Packed ``params, tables, inputs, state, out`` for ``n`` wheels rolling on a road, in
-    combined-slip form ``form`` (the same inputs for every form)."""
+def rolling_problem(n: int, seed: int = 0, form: str = "ellipse", tabulated: bool = False) -> tuple:
+    """Packed ``params, tables, inputs, state, out, bank`` for ``n`` wheels rolling on a road,
+    in combined-slip form ``form`` (the same inputs for every form); ``tabulated``: the shipped
+    tyres with their tables (``bank``: :meth:`hohenheim.conditions.OperatingTables.bundle`),
+    else every parameter constant at the operating point."""
     rng = np.random.default_rng(seed)
     tyres = [
         load_tyre(name).with_values(**{"tyre_ground.combined_slip": form})
         for name in ("520-70R38", "420-70R28")
     ]
-    params, tables = pack_params([tyres[i % 2] for i in range(n)])
+    if not tabulated:
+        tyres = [t.without_tables() for t in tyres]
+    wheels = [tyres[i % 2] for i in range(n)]
+    params, tables = pack_params(wheels)
+    bank = conditions.OperatingTables(wheels).bundle()
     speed = rng.uniform(10.0, 40.0, n) / 3.6  # m/s
     slip = rng.uniform(-0.03, 0.08, n)
     angle = np.radians(rng.uniform(-3.0, 3.0, n))
@@ -52,28 +63,43 @@ def rolling_problem(n: int, seed: int = 0, form: str = "ellipse") -> tuple[np.nd
     state = np.zeros((n, kernel.N_STATES))
     out = np.zeros((n, kernel.N_OUTPUTS))
     for _ in range(1000):  # settle the deflections (2 s)
-        kernel.step_wheels(params, tables, inputs, state, DT, out)
-    return params, tables, inputs, state, out
+        conditions.step_wheels(params, tables, bank, inputs, state, DT, out)
+    return params, tables, inputs, state, out, bank
 
 
-def _batch(step: Callable[..., None], problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _copy(problem: tuple) -> tuple:
+    """A copy of a problem (the bank's arrays too)."""
+    *arrays, bank = problem
+    return (*(a.copy() for a in arrays), tuple(a.copy() for a in bank))
+
+
+def _batch(step: Callable[..., None], problem: tuple, steps: int) -> float:
     """Seconds per step over ``steps`` calls."""
-    params, tables, inputs, state, out = problem
+    params, tables, inputs, state, out, _ = problem
     start = time.perf_counter()
     for _ in range(steps):
         step(params, tables, inputs, state, DT, out)
     return (time.perf_counter() - start) / steps
 
 
-def _compiled(problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _compiled(problem: tuple, steps: int) -> float:
     return _batch(kernel.step_wheels, problem, steps)
+
+
+def _with_tables(problem: tuple, steps: int) -> float:
+    """The shipped tyres: every tabulated parameter interpolated at the wheel load first."""
+    params, tables, inputs, state, out, bank = problem
+    start = time.perf_counter()
+    for _ in range(steps):
+        conditions.step_wheels(params, tables, bank, inputs, state, DT, out)
+    return (time.perf_counter() - start) / steps
 
 
 #: The uncompiled body of step_wheels (inside plain_python() the module name points to it).
 _STEP_WHEELS_PY = kernel.step_wheels.py_func
 
 
-def _python(problem: tuple[np.ndarray, ...], steps: int) -> float:
+def _python(problem: tuple, steps: int) -> float:
     with kernel.plain_python():
         return _batch(_STEP_WHEELS_PY, problem, steps)
 
@@ -82,17 +108,18 @@ def run() -> None:
     """Print the table of times (us per step) and ratios."""
     variants: dict[str, tuple[Callable[..., float], str]] = {
         **{form: (_compiled, form) for form in FORMS},
+        "tables": (_with_tables, FORMS[0]),
         "python": (_python, FORMS[0]),
     }
     problems = {
-        (name, n): rolling_problem(n, form=form)
+        (name, n): rolling_problem(n, form=form, tabulated=name == "tables")
         for name, (_, form) in variants.items()
         for n in WHEEL_COUNTS
     }
     # Calibrate batch sizes (also warms up every path).
     steps: dict[tuple[str, int], int] = {}
     for (name, n), problem in problems.items():
-        per_step = variants[name][0](tuple(a.copy() for a in problem), 3)
+        per_step = variants[name][0](_copy(problem), 3)
         steps[(name, n)] = max(3, int(BATCH_SECONDS / max(per_step, 1e-8)))
     samples: dict[tuple[str, int], list[float]] = {key: [] for key in problems}
     for _ in range(REPEATS):
@@ -103,10 +130,11 @@ def run() -> None:
 
     print(f"dt {DT} s, {REPEATS} interleaved repeats of ~{1e3 * BATCH_SECONDS:.0f} ms batches")
     print("numba us per wheel and step, by combined-slip form; python: the default form")
+    print("tables: the default form with the shipped tyres' tables (4 per tyre, 3x3 nodes)")
     header = "".join(f"  {form:>11}" for form in FORMS)
     print(
         f"{'wheels':>6}{header}  {'ellipse/indep':>13}  {'paper/indep':>11}  "
-        f"{'python':>9}  {'python/numba':>12}"
+        f"{'tables':>9}  {'tables/ellipse':>14}  {'python':>9}  {'python/numba':>12}"
     )
     for n in WHEEL_COUNTS:
         per_wheel = {name: median[(name, n)] / n for name in variants}
@@ -114,9 +142,10 @@ def run() -> None:
         print(
             f"{n:>6}{cells}  {per_wheel['ellipse'] / per_wheel['independent']:>13.2f}  "
             f"{per_wheel['paper'] / per_wheel['independent']:>11.2f}  "
+            f"{per_wheel['tables']:>9.4f}  {per_wheel['tables'] / per_wheel['ellipse']:>14.2f}  "
             f"{per_wheel['python']:>9.2f}  {per_wheel['python'] / per_wheel['ellipse']:>12.0f}"
         )
     lo, hi = WHEEL_COUNTS[0], WHEEL_COUNTS[-1]
-    for name in ("ellipse", "python"):
+    for name in ("ellipse", "tables", "python"):
         ratio = median[(name, hi)] / median[(name, lo)]
         print(f"{name}: {hi}-wheel / {lo}-wheel time = {ratio:.1f} (wheel ratio {hi / lo:.0f})")

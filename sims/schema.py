@@ -46,6 +46,7 @@ NAME_UNITS: tuple[tuple[str, str], ...] = (
     ("_kw", "kW"),
     ("_hz", "Hz"),
     ("_percent", "%"),
+    ("_bar", "bar"),
     ("_s", "s"),
     ("_m", "m"),
 )
