@@ -22,13 +22,13 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from hohenheim import curves
+from hohenheim import conditions, curves
 from hohenheim import kernel as k
 from hohenheim.cache import drop_stale_cache
 from hohenheim.model import TyreModel, pack_params
 from hohenheim.params import ParameterError, TyreParams
 
-drop_stale_cache(__file__, [k.__file__, curves.__file__])
+drop_stale_cache(__file__, [k.__file__, curves.__file__, conditions.__file__])
 
 #: Columns of ``timeseries.csv`` (SI units: s, m/s, rad/s, N, m; the slip angle in degrees).
 COLUMNS = (
@@ -240,12 +240,53 @@ def _replay_loop(
             forces[w, i, 1] = out[w, k.OUT_FY]
 
 
-def replay_forces(tyres: Sequence[TyreParams], inputs: RigInputs) -> np.ndarray:
+@njit(cache=True)
+def _replay_loop_tabulated(
+    params: np.ndarray,
+    tables: np.ndarray,
+    bank: tuple,
+    drive: np.ndarray,
+    dt: np.ndarray,
+    forces: np.ndarray,
+) -> None:
+    """:func:`_replay_loop` with each wheel's tabulated parameters interpolated at the input
+    wheel load every step (:func:`hohenheim.conditions.step_wheels`; ``bank`` from
+    :meth:`~hohenheim.conditions.OperatingTables.bundle`, pressures fixed)."""
+    n = params.shape[0]
+    inputs = np.zeros((n, k.N_INPUTS))
+    state = np.zeros((n, k.N_STATES))
+    out = np.zeros((n, k.N_OUTPUTS))
+    for i in range(drive.shape[0]):
+        for w in range(n):
+            for c in range(k.N_INPUTS):
+                inputs[w, c] = drive[i, c]
+        conditions.step_wheels(params, tables, bank, inputs, state, dt[i], out)
+        for w in range(n):
+            forces[w, i, 0] = out[w, k.OUT_FX]
+            forces[w, i, 1] = out[w, k.OUT_FY]
+
+
+def _operating(
+    tyres: Sequence[TyreParams], pressure: float | None
+) -> conditions.OperatingTables | None:
+    """The packed tables of ``tyres`` at the fixed inflation ``pressure`` (Pa; None: each
+    tyre's nominal), or None where no tyre has a table (the constant kernel path)."""
+    if not any(t.tables for t in tyres):
+        return None
+    programmes = None if pressure is None else [[(0.0, float(pressure))]] * len(tyres)
+    return conditions.OperatingTables(tyres, programmes)
+
+
+def replay_forces(
+    tyres: Sequence[TyreParams], inputs: RigInputs, pressure: float | None = None
+) -> np.ndarray:
     """Horizontal forces (N) of several tyres fed the same inputs, all in one compiled pass.
 
     Returns ``forces[len(tyres), T, 2]`` (F_x, F_y), equal sample by sample to :func:`run`
     for each tyre (the same kernel, steps and order of operations); used where many parameter
-    sets run on one measurement (the parameter fit and its Jacobian).
+    sets run on one measurement (the parameter fit and its Jacobian). Tabulated parameters
+    are interpolated at the input wheel load every step and at the inflation ``pressure``
+    (Pa; default each tyre's nominal), as in :func:`run`.
     """
     params, tables = pack_params(tyres)
     n = len(inputs.t)
@@ -258,8 +299,41 @@ def replay_forces(tyres: Sequence[TyreParams], inputs: RigInputs) -> np.ndarray:
     drive[:, k.IN_FZ] = inputs.wheel_load
     drive[:, k.IN_FRICTION] = 1.0
     forces = np.zeros((len(tyres), n, 2))
-    _replay_loop(params, tables, drive, step_sizes(np.asarray(inputs.t, float)), forces)
+    dt = step_sizes(np.asarray(inputs.t, float))
+    operating = _operating(tyres, pressure)
+    if operating is None:
+        _replay_loop(params, tables, drive, dt, forces)
+    else:
+        _replay_loop_tabulated(params, tables, operating.bundle(), drive, dt, forces)
     return forces
+
+
+@njit(cache=True)
+def _vertical_loop_tabulated(
+    params: np.ndarray,
+    bank: tuple,
+    hub_height: np.ndarray,
+    hub_height_rate: np.ndarray,
+    rotation_angle: np.ndarray,
+    rotation_rate: np.ndarray,
+    loads: np.ndarray,
+) -> None:
+    """:func:`_vertical_loop` with tabulated ``c_z``, ``d_z`` read on the spring load
+    (:func:`hohenheim.conditions.vertical_force`)."""
+    entries, wheels = bank[0], bank[1]
+    for w in range(params.shape[0]):
+        p = params[w].copy()
+        for i in range(rotation_angle.shape[0]):
+            loads[w, i] = conditions.vertical_force(
+                entries,
+                wheels,
+                w,
+                p,
+                hub_height[w, i],
+                hub_height_rate[i],
+                rotation_angle[i],
+                rotation_rate[i],
+            )[0]
 
 
 @njit(cache=True)
@@ -286,8 +360,11 @@ def vertical_loads(
     rotation_angle: np.ndarray,
     hub_height: np.ndarray | None = None,
     deflection: np.ndarray | None = None,
+    pressure: float | None = None,
 ) -> np.ndarray:
-    """Wheel loads ``[len(tyres), T]`` (N) of a vertical test, from the kernel's vertical law.
+    """Wheel loads ``[len(tyres), T]`` (N) of a vertical test, from the kernel's vertical law
+    (tabulated ``c_z``, ``d_z`` at the inflation ``pressure``, Pa, default nominal, read on the
+    spring load as in the tractor).
 
     Give the hub height above the ground (m) or the deflection ``r0 - hub height`` (m, the hub
     displacement from first contact of the unloaded radius); ``rotation_angle`` (rad) turns the
@@ -307,5 +384,10 @@ def vertical_loads(
     rate = np.gradient(height[0], t)
     angle = np.ascontiguousarray(rotation_angle, dtype=float)
     loads = np.zeros((len(tyres), len(t)))
-    _vertical_loop(params, height, rate, angle, np.gradient(angle, t), loads)
+    operating = _operating(tyres, pressure)
+    if operating is None:
+        _vertical_loop(params, height, rate, angle, np.gradient(angle, t), loads)
+    else:
+        bank = operating.bundle()
+        _vertical_loop_tabulated(params, bank, height, rate, angle, np.gradient(angle, t), loads)
     return loads

@@ -132,26 +132,34 @@ def warnings_for(
     high: np.ndarray,
     correlation: np.ndarray,
     on_bound: Sequence[bool],
+    where: Sequence[str] | None = None,
 ) -> list[str]:
-    """Identifiability warnings: wide intervals, strong correlations, estimates on a bound."""
+    """Identifiability warnings: wide intervals, strong correlations, estimates on a bound.
+    ``where`` qualifies each name (a table node's ``" at 20 kN, 1.6 bar"``; default none)."""
     messages = []
+    where = list(where) if where is not None else [""] * len(names)
     for i, name in enumerate(names):
         width = float(high[i] - low[i])
         unit = unit_of(name)
-        if not math.isfinite(width):
+        if not math.isfinite(width) and where[i]:
+            messages.append(
+                f"{label(name)}{where[i]}: not determined: no file at or beside this node "
+                "excites it; measure at this operating point or drop the node"
+            )
+        elif not math.isfinite(width):
             messages.append(
                 f"{label(name)}: not determined: the data do not depend on it; "
                 f"{single_advice(name)}"
             )
         elif width > WIDTH_LIMIT * abs(float(estimate[i])):
             messages.append(
-                f"{label(name)}: 95 % interval [{low[i]:.4g}, {high[i]:.4g}] {unit} is wider "
+                f"{label(name)}{where[i]}: 95 % interval [{low[i]:.4g}, {high[i]:.4g}] {unit} is wider "
                 f"than half the value {estimate[i]:.4g}: the data hardly determine it; "
                 f"{single_advice(name)}"
             )
         if on_bound[i]:
             messages.append(
-                f"{label(name)}: ended on a bound of its range ({estimate[i]:.4g} {unit}); "
+                f"{label(name)}{where[i]}: ended on a bound of its range ({estimate[i]:.4g} {unit}); "
                 "its interval is not meaningful"
             )
     n = len(names)
@@ -160,7 +168,8 @@ def warnings_for(
             r = float(correlation[i, j])
             if math.isfinite(r) and abs(r) > CORRELATION_LIMIT:
                 messages.append(
-                    f"{symbol(names[i])} and {symbol(names[j])} correlate (r = {r:+.3f}): the "
+                    f"{symbol(names[i])}{where[i]} and {symbol(names[j])}{where[j]} correlate "
+                    f"(r = {r:+.3f}): the "
                     f"data cannot separate them; {pair_advice(names[i], names[j])}"
                 )
     return messages

@@ -9,6 +9,11 @@ Two kinds of CSV file (header row, SI units, one sample a row):
   radius, ``r0 - h``) or ``hub_height`` (m, hub above the ground), the measured ``F_z`` (N),
   and optionally the rotation angle ``phi`` (rad, unwrapped) to identify the runout.
 
+Either kind may carry the inflation pressure as a column ``pressure`` (Pa; the file's pressure
+is its median, and the column must stay within :data:`PRESSURE_SPREAD` of it: the rig holds
+the pressure, split a file where it changes); or the pressure is given when reading
+(``tractor-sim fit DATA.csv@1.6bar``). A file's wheel load is the median of its ``F_z``.
+
 Problems raise :class:`~hohenheim.params.ParameterError`, one line naming the file and what is
 wrong (missing columns, a cell that is not a finite number, time not increasing or steps
 beyond 0.05 s, no measured force).
@@ -23,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hohenheim.operating import PRESSURE_RANGE
 from hohenheim.params import ParameterError
 from hohenheim.rig import RigInputs
 
@@ -36,6 +42,10 @@ VERTICAL_POSITIONS = ("deflection", "hub_height")
 MAX_STEP = 0.05
 #: Fewest samples a file must have.
 MIN_ROWS = 3
+#: The optional inflation pressure column (Pa).
+PRESSURE_COLUMN = "pressure"
+#: Largest deviation of the pressure column from its median, relative to the median.
+PRESSURE_SPREAD = 0.05
 
 
 @dataclass(frozen=True)
@@ -54,6 +64,13 @@ class Measurement:
     hub_height: np.ndarray | None = None  # vertical: m
     deflection: np.ndarray | None = None  # vertical: m, r0 - hub height
     phi: np.ndarray | None = None  # vertical: rad, rotation angle (runout)
+    pressure: float | None = None  # Pa, inflation pressure (None: the tyre file's nominal)
+
+    @property
+    def load(self) -> float:
+        """The file's wheel load (N): the median of its F_z (input or measured)."""
+        loads = self.inputs.wheel_load if self.inputs is not None else self.channels["F_z"]
+        return float(np.median(loads))
 
     @property
     def name(self) -> str:
@@ -152,11 +169,48 @@ def _kind(path: Path, header: list[str]) -> str:
     )
 
 
-def read_measurement(path: str | Path) -> Measurement:
-    """Read and validate one measurement file (horizontal or vertical, see the module)."""
+def check_pressure(where: str, pressure: float) -> float:
+    """``pressure`` (Pa) if within :data:`~hohenheim.operating.PRESSURE_RANGE`, else a
+    :class:`ParameterError` naming ``where``."""
+    low, high = PRESSURE_RANGE
+    if not (math.isfinite(pressure) and low <= pressure <= high):
+        raise ParameterError(
+            f"{where}: inflation pressure {pressure / 1e5:g} bar ({pressure:g} Pa) is out of "
+            f"range; allowed {low / 1e5:g} to {high / 1e5:g} bar"
+        )
+    return float(pressure)
+
+
+def _file_pressure(
+    path: Path, header: list[str], rows: list[list[str]], given: float | None
+) -> float | None:
+    if PRESSURE_COLUMN not in header:
+        return None if given is None else check_pressure(f"{path}", given)
+    if given is not None:
+        raise ParameterError(
+            f"{path}: has a column {PRESSURE_COLUMN} and a pressure given with the file name; "
+            "give one of them"
+        )
+    column = _columns(path, header, rows, [PRESSURE_COLUMN])[PRESSURE_COLUMN]
+    median = float(np.median(column))
+    check_pressure(f"{path}: column {PRESSURE_COLUMN} (Pa)", median)
+    worst = int(np.argmax(np.abs(column - median)))
+    if abs(column[worst] - median) > PRESSURE_SPREAD * median:
+        raise ParameterError(
+            f"{path}: row {worst + 2}, column {PRESSURE_COLUMN}: {column[worst]:g} Pa is more than "
+            f"{100 * PRESSURE_SPREAD:g} % from the file's median {median:g} Pa; one file must "
+            "hold one pressure (split it)"
+        )
+    return median
+
+
+def read_measurement(path: str | Path, pressure: float | None = None) -> Measurement:
+    """Read and validate one measurement file (horizontal or vertical, see the module);
+    ``pressure`` (Pa) is the inflation pressure of a file without a pressure column."""
     path = Path(path)
     header, rows = _read_table(path)
     kind = _kind(path, header)
+    pressure = _file_pressure(path, header, rows, pressure)
     if kind == "horizontal":
         forces = [c for c in HORIZONTAL_FORCES if c in header]
         data = _columns(path, header, rows, [*REPLAY_COLUMNS, *forces])
@@ -166,7 +220,8 @@ def read_measurement(path: str | Path) -> Measurement:
             row = int(np.argmax(data["F_z"] < 0.0)) + 2
             raise ParameterError(f"{path}: row {row}, column F_z: wheel load must be >= 0 N")
         inputs = RigInputs(t, data["v_x"], data["v_y"], data["omega"], data["F_z"])
-        return Measurement(path, kind, t, {c: data[c] for c in forces}, inputs=inputs)
+        channels = {c: data[c] for c in forces}
+        return Measurement(path, kind, t, channels, inputs=inputs, pressure=pressure)
     position = next(c for c in VERTICAL_POSITIONS if c in header)
     wanted = ["t", position, "F_z", *(["phi"] if "phi" in header else [])]
     data = _columns(path, header, rows, wanted)
@@ -180,4 +235,5 @@ def read_measurement(path: str | Path) -> Measurement:
         hub_height=data.get("hub_height"),
         deflection=data.get("deflection"),
         phi=data.get("phi"),
+        pressure=pressure,
     )

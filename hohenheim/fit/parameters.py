@@ -16,6 +16,7 @@ zero lower bound is floored at :data:`LOG_FLOOR` times the upper one), else
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -23,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hohenheim.fit.measurement import Measurement
-from hohenheim.params import SCHEMA, ParameterError, TyreParams
+from hohenheim.fit.tables import TableSpec
+from hohenheim.params import SCHEMA, OperatingPoint, ParameterError, TyreParams
 
 #: Paper symbol -> tyre file name of every parameter the kernel's forces depend on.
 SYMBOLS: dict[str, str] = {
@@ -141,28 +143,41 @@ def select(
     fixed: Iterable[str],
     measurements: Sequence[Measurement],
     tyre: TyreParams,
+    tabulated: Iterable[str] = (),
 ) -> list[str]:
-    """The fitted parameters (``group.key``): the requested names (or the default) with the
-    groups expanded and the fixed ones removed. A name both requested and fixed, or a group
-    that leaves nothing, is a :class:`ParameterError`."""
+    """The fitted constant parameters (``group.key``): the requested names (or the default)
+    with the groups expanded and the fixed ones and those fitted as tables (``tabulated``)
+    removed. A name both requested and fixed (or tabulated), or nothing left to fit, is a
+    :class:`ParameterError`."""
     fixed_names = {resolve_name(n, "--fix") for n in fixed}
+    tables = set(tabulated)
+    for name in tables & fixed_names:
+        raise ParameterError(f"--table and --fix: {name} cannot be fixed and fitted at once")
+    left_out = fixed_names | tables
     chosen: list[str] = []
     requested = list(requested or [])
     if not requested:
-        chosen = [n for n in default_names(measurements) if n not in fixed_names]
+        chosen = [n for n in default_names(measurements) if n not in left_out]
     for name in requested:
         name = name.strip()
         if name in GROUPS:
             members = [n for n in relevant(measurements) if n.startswith(name + ".")]
-            chosen += [n for n in members if n not in fixed_names and n not in chosen]
+            chosen += [n for n in members if n not in left_out and n not in chosen]
             continue
         full = resolve_name(name)
         if full in fixed_names:
             raise ParameterError(
                 f"--params {name} and --fix: {full} cannot be fixed and fitted at once"
             )
+        if full in tables:
+            raise ParameterError(
+                f"--params {name} and --table: {full} is fitted either as one constant or as "
+                "a table, not both"
+            )
         if full not in chosen:
             chosen.append(full)
+    for name in tables:
+        _check_fittable(name, tyre, "--table")
     for name in chosen:
         _check_fittable(name, tyre, "--params")
     if SYMBOLS["r0"] in chosen and SYMBOLS["r_dyn"] in chosen:
@@ -170,7 +185,7 @@ def select(
             "--params: r0 and r_dyn cannot be fitted together (r_dyn must not exceed r0); "
             "fit one with the other fixed"
         )
-    if not chosen:
+    if not chosen and not tables:
         raise ParameterError(
             "--params: no parameter left to fit (the measured columns excite none of the "
             "requested ones, or all are fixed)"
@@ -200,11 +215,28 @@ class Scaled:
     high: float
     log: bool
     scale: float  # linear scaling: value = x*scale
+    table: TableSpec | None = None  # a node of this table (None: a constant parameter)
+    node: tuple[int, int] = (0, 0)  # (pressure row, load column) of the node
 
     @property
     def symbol(self) -> str:
         """The paper's symbol, or the key where it has none."""
         return SYMBOL_OF.get(self.name, self.name.split(".", 1)[1])
+
+    @property
+    def load(self) -> float | None:
+        """The node's load (N); None for a constant or a table without a load axis."""
+        return self.table.node_load(self.node[1]) if self.table else None
+
+    @property
+    def pressure(self) -> float | None:
+        """The node's pressure (Pa); None for a constant or a table without a pressure axis."""
+        return self.table.node_pressure(self.node[0]) if self.table else None
+
+    @property
+    def where(self) -> str:
+        """``" at 20 kN, 1.6 bar"`` for a table node, empty for a constant (for messages)."""
+        return f" at {self.table.node_label(*self.node)}" if self.table else ""
 
     def to_x(self, value: float) -> float:
         """Scaled value of ``value`` (SI)."""
@@ -223,6 +255,18 @@ class Scaled:
         return value if self.log else self.scale
 
 
+def _scaled(
+    name: str, start: float, low: float, high: float, table: TableSpec | None = None, node=(0, 0)
+) -> Scaled:
+    floor = max(low, LOG_FLOOR * high)
+    log = start > 0.0 and high / floor >= LOG_RATIO
+    if log:
+        low = floor
+        start = max(start, low)
+    scale = max(abs(start), 0.01 * (high - low))
+    return Scaled(name, start, low, high, log, scale, table, node)
+
+
 def _bounds(name: str, tyre: TyreParams) -> tuple[float, float]:
     group, key = name.split(".", 1)
     spec = SCHEMA[group][key]
@@ -238,26 +282,37 @@ def _bounds(name: str, tyre: TyreParams) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class ParameterSpace:
-    """The fitted parameters in order, and the tyre every other value comes from."""
+    """The fitted parameters in order (constants, then the tables' nodes), and the tyre every
+    other value comes from."""
 
     base: TyreParams
     parameters: tuple[Scaled, ...]
+    tables: tuple[TableSpec, ...] = ()
+    point: OperatingPoint | None = None  # the fitted tyre's operating point (with tables)
 
     @classmethod
-    def build(cls, base: TyreParams, names: Sequence[str]) -> ParameterSpace:
-        """Bounds and scaling for ``names`` (``group.key``) starting from ``base``."""
+    def build(
+        cls,
+        base: TyreParams,
+        names: Sequence[str],
+        tables: Sequence[TableSpec] = (),
+        point: OperatingPoint | None = None,
+    ) -> ParameterSpace:
+        """Bounds and scaling for ``names`` (``group.key``) and the nodes of ``tables``,
+        starting from ``base`` (a node starts at ``base``'s value there)."""
         parameters = []
         for name in names:
-            start = value_of(base, name)
             low, high = _bounds(name, base)
-            floor = max(low, LOG_FLOOR * high)
-            log = start > 0.0 and high / floor >= LOG_RATIO
-            if log:
-                low = floor
-                start = max(start, low)
-            scale = max(abs(start), 0.01 * (high - low))
-            parameters.append(Scaled(name, start, low, high, log, scale))
-        return cls(base, tuple(parameters))
+            parameters.append(_scaled(name, value_of(base, name), low, high))
+        for spec in tables:
+            low, high = _bounds(spec.name, base)
+            for i, j in spec.nodes():
+                load, pressure = spec.node_load(j), spec.node_pressure(i)
+                at_load = load if load is not None else (point.load if point else 0.0)
+                at_pressure = pressure if pressure is not None else (point.pressure if point else None)
+                start = base.value(spec.name, at_load, at_pressure)
+                parameters.append(_scaled(spec.name, start, low, high, spec, (i, j)))
+        return cls(base, tuple(parameters), tuple(tables), point)
 
     @property
     def names(self) -> list[str]:
@@ -289,7 +344,24 @@ class ParameterSpace:
         return np.array([p.slope(float(v)) for p, v in zip(self.parameters, values, strict=True)])
 
     def tyre(self, values: np.ndarray) -> TyreParams:
-        """The base tyre with the fitted parameters set to ``values`` (SI)."""
-        return self.base.with_values(
-            **{p.name: float(v) for p, v in zip(self.parameters, values, strict=True)}
+        """The base tyre with the fitted parameters set to ``values`` (SI): the constants
+        replaced, the fitted tables in place of any the base has for those parameters."""
+        pairs = list(zip(self.parameters, values, strict=True))
+        constants = {p.name: float(v) for p, v in pairs if p.table is None}
+        tyre = self.base.with_values(**constants) if constants else self.base
+        if not self.tables:
+            return tyre
+        point = self.point or tyre.operating_point
+        assert point is not None
+        made = []
+        for spec in self.tables:
+            made.append(spec.table([float(v) for p, v in pairs if p.table is spec]))
+        replaced = {spec.name for spec in self.tables}
+        kept = tuple(t for t in tyre.tables if t.name not in replaced)
+        updated: dict[str, dict[str, float]] = {}
+        for table in made:
+            updated.setdefault(table.group, {})[table.key] = table.at(point.load, point.pressure)
+        groups = {g: dataclasses.replace(getattr(tyre, g), **kv) for g, kv in updated.items()}
+        return dataclasses.replace(
+            tyre, tables=kept + tuple(made), operating_point=point, **groups
         )

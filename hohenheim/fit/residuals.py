@@ -50,15 +50,21 @@ class Channel:
 
 
 def simulate(tyres: Sequence[TyreParams], measurement: Measurement) -> dict[str, np.ndarray]:
-    """The model's forces ``[len(tyres), T]`` (N) per measured channel of one file."""
+    """The model's forces ``[len(tyres), T]`` (N) per measured channel of one file, at the
+    file's inflation pressure (None: each tyre's nominal)."""
     if measurement.kind == "horizontal":
         assert measurement.inputs is not None
-        forces = rig.replay_forces(tyres, measurement.inputs)
+        forces = rig.replay_forces(tyres, measurement.inputs, measurement.pressure)
         model = {"F_x": forces[:, :, 0], "F_y": forces[:, :, 1]}
         return {c: model[c] for c in measurement.channels}
     phi = measurement.phi if measurement.phi is not None else np.zeros(measurement.samples)
     loads = rig.vertical_loads(
-        tyres, measurement.t, phi, measurement.hub_height, measurement.deflection
+        tyres,
+        measurement.t,
+        phi,
+        measurement.hub_height,
+        measurement.deflection,
+        measurement.pressure,
     )
     return {"F_z": loads}
 

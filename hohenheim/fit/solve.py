@@ -24,6 +24,7 @@ from hohenheim.fit.measurement import Measurement
 from hohenheim.fit.parameters import ParameterSpace, resolve_name, select, unit_of, value_of
 from hohenheim.fit.residuals import Problem, check_varies
 from hohenheim.fit.statistics import uncertainty
+from hohenheim.fit.tables import TableSpec, file_pressure, operating_point, table_specs
 from hohenheim.params import ParameterError, TyreParams
 
 LOSSES = ("linear", "soft_l1")
@@ -54,6 +55,18 @@ class Estimate:
     high: float
     on_bound: bool
     bounds: tuple[float, float]
+    table: bool = False  # a node of a fitted table
+    load: float | None = None  # N, the node's load (a table with a load axis)
+    pressure: float | None = None  # Pa, the node's pressure (a table with a pressure axis)
+
+    @property
+    def label(self) -> str:
+        """``group.key`` and, for a table node, its coordinates (``... at 20 kN, 1.6 bar``)."""
+        if not self.table:
+            return self.name
+        from hohenheim.fit.tables import node_label
+
+        return f"{self.name} at {node_label(self.load, self.pressure)}"
 
 
 @dataclass(frozen=True)
@@ -126,19 +139,28 @@ class FitResult:
     warnings: tuple[str, ...]
     fixed: dict[str, float]  # held parameters and their values (SI)
     ignored: tuple[tuple[str, str], ...] = ()  # (file, channel) left out: not excited
+    tables: tuple[TableSpec, ...] = ()  # parameters fitted as tables (their nodes)
 
     @property
     def names(self) -> list[str]:
-        """Fitted parameter names (``group.key``)."""
+        """Fitted parameter names (``group.key``; a table's name once per node)."""
         return [e.name for e in self.estimates]
 
     def estimate(self, name: str) -> Estimate:
-        """The estimate of ``name`` (any form :func:`resolve_name` accepts)."""
+        """The estimate of the constant ``name`` (any form :func:`resolve_name` accepts)."""
         full = resolve_name(name)
         for e in self.estimates:
-            if e.name == full:
+            if e.name == full and not e.table:
                 return e
         raise KeyError(full)
+
+    def nodes(self, name: str) -> list[Estimate]:
+        """The node estimates of the table ``name``, pressure rows then loads."""
+        full = resolve_name(name)
+        found = [e for e in self.estimates if e.name == full and e.table]
+        if not found:
+            raise KeyError(full)
+        return found
 
 
 @dataclass(frozen=True)
@@ -217,6 +239,24 @@ def _overrides(
     return fixed, starts
 
 
+def _check_pressures(measurements: Sequence[Measurement], base: TyreParams, fitted: set[str]):
+    """Every file's pressure within the pressure axis of each table of the start tyre that is
+    not fitted (beyond it the table would be clamped: an extrapolation)."""
+    for m in measurements:
+        pressure = file_pressure(m, base)
+        if pressure is None:
+            continue
+        for table in base.tables:
+            low, high = table.pressure_range()
+            if table.name not in fitted and not low <= pressure <= high:
+                raise ParameterError(
+                    f"{m.path}: inflation pressure {pressure / 1e5:g} bar is outside "
+                    f"{low / 1e5:g} to {high / 1e5:g} bar, the pressure range of [{table.name}] "
+                    f"in {base.source} (not fitted); fit it (--params or --table) or start from "
+                    "a tyre whose tables cover the pressure"
+                )
+
+
 def fit(
     measurements: Sequence[Measurement],
     start_tyre: TyreParams,
@@ -226,12 +266,18 @@ def fit(
     loss: str = "linear",
     weights: Sequence[float] | None = None,
     normalise: str = "noise",
+    tables: Mapping[str, Sequence[str] | None] | None = None,
+    load_nodes: Sequence[float] | None = None,
+    pressure_nodes: Sequence[float] | None = None,
 ) -> FitResult:
     """Fit the tyre parameters to all ``measurements`` jointly.
 
-    ``params``: names to fit (default: chosen from the measured columns); ``fix``: names held
-    (at the given value, or the start tyre's where None); ``start``: start values of fitted
-    parameters; ``weights``: one per file; ``normalise``: residual scale, "noise" or "range".
+    ``params``: names to fit as constants (default: chosen from the measured columns);
+    ``fix``: names held (at the given value, or the start tyre's where None); ``start``: start
+    values of fitted constants; ``weights``: one per file; ``normalise``: residual scale,
+    "noise" or "range". ``tables``: names fitted as tables over the given axes ("load",
+    "pressure"; None: every axis on which the files differ), at ``load_nodes`` (N) and
+    ``pressure_nodes`` (Pa) or the files' operating points (:mod:`hohenheim.fit.tables`).
     """
     clock = time.perf_counter()
     if loss not in LOSSES:
@@ -242,11 +288,15 @@ def fit(
     fix = dict(fix or {})
     fixed, starts = _overrides(fix, start or {})
     base = start_tyre.with_values(**fixed, **starts) if fixed or starts else start_tyre
-    names = select(params, list(fix), measurements, base)
+    requested_tables = {resolve_name(n, "--table"): axes for n, axes in (tables or {}).items()}
+    names = select(params, list(fix), measurements, base, requested_tables)
     for name in starts:
         if name not in names:
             raise ParameterError(f"--start {name}: not among the fitted parameters")
-    space = ParameterSpace.build(base, names)
+    specs = table_specs(requested_tables, measurements, base, load_nodes, pressure_nodes)
+    point = operating_point(base, measurements) if specs else None
+    _check_pressures(measurements, base, set(names) | set(requested_tables))
+    space = ParameterSpace.build(base, names, specs, point)
     problem = Problem(measurements, space, weights, normalise)
 
     cache: dict[bytes, np.ndarray] = {}
@@ -306,6 +356,9 @@ def fit(
             high=float(stats.high[i]),
             on_bound=on_bound[i],
             bounds=(p.low, p.high),
+            table=p.table is not None,
+            load=p.load,
+            pressure=p.pressure,
         )
         for i, p in enumerate(space.parameters)
     )
@@ -316,7 +369,15 @@ def fit(
         warnings.append(at_noise)
     if not result.success:
         warnings.append(f"the optimiser stopped: {result.message}")
-    warnings += warnings_for(names, values, stats.low, stats.high, stats.correlation, on_bound)
+    warnings += warnings_for(
+        space.names,
+        values,
+        stats.low,
+        stats.high,
+        stats.correlation,
+        on_bound,
+        [p.where for p in space.parameters],
+    )
     start_r = problem.residuals(x0[None, :])[0]
     return FitResult(
         start_tyre=base,
@@ -338,6 +399,7 @@ def fit(
         warnings=tuple(warnings),
         fixed={resolve_name(n, "--fix"): value_of(base, resolve_name(n, "--fix")) for n in fix},
         ignored=tuple(problem.ignored),
+        tables=tuple(specs),
     )
 
 
