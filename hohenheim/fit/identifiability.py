@@ -153,14 +153,14 @@ def warnings_for(
             )
         elif width > WIDTH_LIMIT * abs(float(estimate[i])):
             messages.append(
-                f"{label(name)}{where[i]}: 95 % interval [{low[i]:.4g}, {high[i]:.4g}] {unit} is wider "
-                f"than half the value {estimate[i]:.4g}: the data hardly determine it; "
+                f"{label(name)}{where[i]}: 95 % interval [{low[i]:.4g}, {high[i]:.4g}] {unit} "
+                f"is wider than half the value {estimate[i]:.4g}: the data hardly determine it; "
                 f"{single_advice(name)}"
             )
         if on_bound[i]:
             messages.append(
-                f"{label(name)}{where[i]}: ended on a bound of its range ({estimate[i]:.4g} {unit}); "
-                "its interval is not meaningful"
+                f"{label(name)}{where[i]}: ended on a bound of its range "
+                f"({estimate[i]:.4g} {unit}); its interval is not meaningful"
             )
     n = len(names)
     for i in range(n):

@@ -309,8 +309,9 @@ class ParameterSpace:
             for i, j in spec.nodes():
                 load, pressure = spec.node_load(j), spec.node_pressure(i)
                 at_load = load if load is not None else (point.load if point else 0.0)
-                at_pressure = pressure if pressure is not None else (point.pressure if point else None)
-                start = base.value(spec.name, at_load, at_pressure)
+                if pressure is None and point is not None:
+                    pressure = point.pressure
+                start = base.value(spec.name, at_load, pressure)
                 parameters.append(_scaled(spec.name, start, low, high, spec, (i, j)))
         return cls(base, tuple(parameters), tuple(tables), point)
 
@@ -362,6 +363,4 @@ class ParameterSpace:
         for table in made:
             updated.setdefault(table.group, {})[table.key] = table.at(point.load, point.pressure)
         groups = {g: dataclasses.replace(getattr(tyre, g), **kv) for g, kv in updated.items()}
-        return dataclasses.replace(
-            tyre, tables=kept + tuple(made), operating_point=point, **groups
-        )
+        return dataclasses.replace(tyre, tables=kept + tuple(made), operating_point=point, **groups)

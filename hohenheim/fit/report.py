@@ -11,7 +11,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from hohenheim.fit.solve import FileFit, FitResult, Prediction
+from hohenheim.fit.solve import Estimate, FileFit, FitResult, Prediction
+from hohenheim.fit.tables import TableSpec
 
 
 def _num(value: float) -> float | None:
@@ -25,6 +26,8 @@ def _file_dict(f: FileFit) -> dict[str, Any]:
         "kind": f.kind,
         "weight": f.weight,
         "samples": len(f.t),
+        "load_n": f.load,
+        "pressure_pa": f.pressure,
         "rms_N": _num(f.rms),
         "range_N": _num(f.range),
         "rms_relative_to_range": _num(f.relative_rms),
@@ -42,28 +45,61 @@ def _file_dict(f: FileFit) -> dict[str, Any]:
     }
 
 
+def _estimate_dict(e: Estimate) -> dict[str, Any]:
+    entry = {
+        "name": e.name,
+        "symbol": e.symbol,
+        "unit": e.unit,
+        "start": e.start,
+        "estimate": e.value,
+        "std_error": _num(e.std_error),
+        "interval_95": [_num(e.low), _num(e.high)],
+        "on_bound": e.on_bound,
+        "bounds": list(e.bounds),
+    }
+    if e.table:
+        entry["node"] = {"load_n": e.load, "pressure_pa": e.pressure}
+    return entry
+
+
+def _table_dict(result: FitResult, spec: TableSpec) -> dict[str, Any]:
+    """One fitted table: its axes and, shaped ``[pressure][load]``, the node estimates,
+    standard errors and 95 % intervals."""
+    nodes = [e for e in result.estimates if e.table and e.name == spec.name]
+    rows, columns = spec.shape
+
+    def grid(values: list[Any]) -> list[list[Any]]:
+        return [values[i * columns : (i + 1) * columns] for i in range(rows)]
+
+    return {
+        "name": spec.name,
+        "unit": nodes[0].unit,
+        "load_n": list(spec.load),
+        "pressure_pa": list(spec.pressure),
+        "estimate": grid([e.value for e in nodes]),
+        "start": grid([e.start for e in nodes]),
+        "std_error": grid([_num(e.std_error) for e in nodes]),
+        "interval_95": grid([[_num(e.low), _num(e.high)] for e in nodes]),
+        "on_bound": grid([e.on_bound for e in nodes]),
+    }
+
+
 def fit_dict(result: FitResult, fitted_file: str | None = None) -> dict[str, Any]:
-    """Everything ``fit.json`` holds (SI units)."""
+    """Everything ``fit.json`` holds (SI units). A table's nodes are among the ``parameters``
+    (each with its ``node``: load in N, pressure in Pa) and, shaped as in the tyre file, in
+    ``tables``; ``files`` give each file's load and pressure."""
+    point = result.tyre.operating_point if result.tables else None
     return {
         "tyre": result.start_tyre.name,
         "start_file": result.start_tyre.source,
         "fitted_file": fitted_file,
         "loss": result.loss,
         "normalise": result.normalise,
-        "parameters": [
-            {
-                "name": e.name,
-                "symbol": e.symbol,
-                "unit": e.unit,
-                "start": e.start,
-                "estimate": e.value,
-                "std_error": _num(e.std_error),
-                "interval_95": [_num(e.low), _num(e.high)],
-                "on_bound": e.on_bound,
-                "bounds": list(e.bounds),
-            }
-            for e in result.estimates
-        ],
+        "parameters": [_estimate_dict(e) for e in result.estimates],
+        "tables": [_table_dict(result, spec) for spec in result.tables],
+        "operating_point": None
+        if point is None
+        else {"load_n": point.load, "pressure_pa": point.pressure},
         "fixed": result.fixed,
         "correlation": {
             "names": result.names,
@@ -105,6 +141,14 @@ def _g(value: float, width: int = 11) -> str:
     return f"{value:>{width}.5g}" if math.isfinite(value) else f"{'-':>{width}}"
 
 
+def _row_label(e: Estimate) -> str:
+    if e.table:
+        from hohenheim.fit.tables import node_label
+
+        return f"{e.symbol} {node_label(e.load, e.pressure)}"
+    return f"{e.symbol} {e.name.split('.', 1)[0]}"
+
+
 def parameter_lines(
     result: FitResult, reference: Mapping[str, float] | None = None, label: str = "reference"
 ) -> list[str]:
@@ -122,7 +166,7 @@ def parameter_lines(
         if reference and e.name not in reference:
             ref_value = f"  {'-':>11}"
         lines.append(
-            f"{e.symbol + ' ' + e.name.split('.', 1)[0]:<28} {_g(e.start)} {_g(e.value)} "
+            f"{_row_label(e):<28} {_g(e.start)} {_g(e.value)} "
             f"{_g(e.std_error)} {interval:>25}{ref_value}  {e.unit}{flag}"
         )
     return lines

@@ -99,6 +99,8 @@ class FileFit:
     measured: dict[str, np.ndarray]
     model: dict[str, np.ndarray]  # the result's tyre
     start: dict[str, np.ndarray] | None  # the start tyre (None for a prediction)
+    load: float = 0.0  # N, the file's wheel load (median F_z)
+    pressure: float | None = None  # Pa, its inflation pressure (None: the tyre's nominal)
 
     @property
     def rms(self) -> float:
@@ -201,6 +203,8 @@ def _file_fits(
                 measured={c.name: m.channels[c.name] for c in channels},
                 model={c.name: model[i][c.name][0] for c in channels},
                 start=None if start is None else {c.name: model[i][c.name][1] for c in channels},
+                load=m.load,
+                pressure=m.pressure,
             )
         )
     return tuple(files)

@@ -69,7 +69,9 @@ class TableSpec:
     def table(self, values: Sequence[float]) -> ParameterTable:
         """The :class:`ParameterTable` with the node ``values`` in :meth:`nodes` order."""
         rows, columns = self.shape
-        grid = tuple(tuple(float(values[i * columns + j]) for j in range(columns)) for i in range(rows))
+        grid = tuple(
+            tuple(float(values[i * columns + j]) for j in range(columns)) for i in range(rows)
+        )
         group, key = self.name.split(".", 1)
         return ParameterTable(group, key, self.load, self.pressure, grid)
 
@@ -207,9 +209,7 @@ def table_specs(
             raise ParameterError(
                 f"--table {name}={'+'.join(axes)}: axes must be load, pressure or load+pressure"
             )
-        load = (
-            _axis_nodes("load", name, measurements, tyre, load_nodes) if "load" in axes else ()
-        )
+        load = _axis_nodes("load", name, measurements, tyre, load_nodes) if "load" in axes else ()
         pressure = (
             _axis_nodes("pressure", name, measurements, tyre, pressure_nodes)
             if "pressure" in axes
@@ -219,11 +219,9 @@ def table_specs(
     return specs
 
 
-def operating_point(
-    tyre: TyreParams, measurements: Sequence[Measurement]
-) -> OperatingPoint:
+def operating_point(tyre: TyreParams, measurements: Sequence[Measurement]) -> OperatingPoint:
     """The operating point of the fitted file: the start tyre's, else the files' median load
-    and pressure (a file with tables must state one)."""
+    and pressure to :data:`NODE_DIGITS` digits (a file with tables must state one)."""
     if tyre.operating_point is not None:
         return tyre.operating_point
     pressures = sorted(p for m in measurements if (p := file_pressure(m, tyre)) is not None)
@@ -234,7 +232,8 @@ def operating_point(
             "DATA.csv@1.2bar)"
         )
     loads = sorted(m.load for m in measurements)
-    return OperatingPoint(pressure=_median(pressures), load=_median(loads))
+    pressure, load = (float(f"{_median(v):.{NODE_DIGITS}g}") for v in (pressures, loads))
+    return OperatingPoint(pressure=pressure, load=load)
 
 
 def _median(values: Sequence[float]) -> float:

@@ -2,8 +2,13 @@
 
 Only the value (and comment) of each fitted or fixed key changes; every other line, comment and
 key stays as in the start file, so keys this module does not know pass through. Each fitted
-value is commented with its 95 % interval and the files it came from. The result is checked by
-loading it back with the same validation as :func:`hohenheim.params.load_tyre`.
+value is commented with its 95 % interval and the files it came from. A parameter fitted as a
+table (:mod:`hohenheim.fit.tables`) is written as a sub-table ``[group.key]`` (the format of
+:mod:`hohenheim.params`) at the end of the file, each node value commented with its interval;
+its plain ``key = number`` line, or its old sub-table, goes, and an ``[operating_point]`` is
+added where the start file has none. A constant fitted where the start file has a table
+replaces that table by ``key = number`` in its group. The result is checked by loading it back
+with the same validation as :func:`hohenheim.params.load_tyre`.
 """
 
 from __future__ import annotations
@@ -15,8 +20,9 @@ from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 
-from hohenheim.fit.solve import FitResult
-from hohenheim.params import SCHEMA, ParameterError, TyreParams, params_from_dict
+from hohenheim.fit.solve import Estimate, FitResult
+from hohenheim.fit.tables import TableSpec, node_label
+from hohenheim.params import SCHEMA, OperatingPoint, ParameterError, TyreParams, params_from_dict
 
 _TABLE = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
 _KEY = re.compile(r"^(\s*)([A-Za-z0-9_\-]+)(\s*=\s*)([^#]*?)(\s*)(#.*)?$")
@@ -61,54 +67,151 @@ def number(value: float) -> str:
     return text if any(c in text for c in ".e") else text + ".0"
 
 
-def edit(text: str, values: Mapping[str, float], comments: Mapping[str, str], name: str) -> str:
+def _segments(text: str) -> list[tuple[str, list[str]]]:
+    """The file as ``(table name, lines)``: the top level (name ``""``) then one segment per
+    table header (its header line first). Lines inside a multi-line array are never headers."""
+    segments: list[tuple[str, list[str]]] = [("", [])]
+    depth = 0
+    for line in text.splitlines():
+        header = _TABLE.match(line) if depth == 0 else None
+        if header:
+            segments.append((header.group(1), [line]))
+            continue
+        segments[-1][1].append(line)
+        code = line.split("#", 1)[0]
+        depth = max(depth + code.count("[") - code.count("]"), 0)
+    return segments
+
+
+def _set_value(line: str, full: str, value: float, comment: str) -> str:
+    match = _KEY.match(line)
+    assert match is not None
+    if not _NUMBER.match(match.group(4).strip()):
+        raise ParameterError(
+            f"cannot write the fitted {full}: its value in the start file is not a plain "
+            f"number ({match.group(4).strip()!r})"
+        )
+    indent, key, equals = match.group(1), match.group(2), match.group(3)
+    return f"{indent}{key}{equals}{number(value)}  # {comment}"
+
+
+def edit(
+    text: str,
+    values: Mapping[str, float],
+    comments: Mapping[str, str],
+    name: str,
+    tables: Mapping[str, list[str]] | None = None,
+    point: OperatingPoint | None = None,
+) -> str:
     """``text`` with each ``group.key`` of ``values`` set (and its comment replaced by
-    ``comments[key]``) and the top-level ``name`` set to ``name``."""
-    table = ""
+    ``comments[key]``), the top-level ``name`` set to ``name``, and each ``group.key`` of
+    ``tables`` written as the given sub-table lines (replacing its plain key or old table);
+    ``point`` is written as ``[operating_point]`` where the file has none."""
+    tables = dict(tables or {})
+    segments = _segments(text)
     done: set[str] = set()
     named = False
-    out = []
-    for line in text.splitlines():
-        header = _TABLE.match(line)
-        if header:
-            table = header.group(1)
+    out_segments: list[tuple[str, list[str]]] = []
+    for table, lines in segments:
+        if table in tables or (table in values and table.count(".") == 1):
+            continue  # an old sub-table of a parameter written anew (a table or a constant)
+        out = []
+        for line in lines:
+            match = _KEY.match(line)
+            if match and table == "" and match.group(2) == "name":
+                named = True
+                out.append(f'{match.group(1)}name = "{name}"')
+                continue
+            full = f"{table}.{match.group(2)}" if match else ""
+            if match and full in values:
+                out.append(_set_value(line, full, values[full], comments[full]))
+                done.add(full)
+                continue
+            if match and full in tables:
+                out.append(f"{match.group(1)}# {match.group(2)}: FITTED as a table, [{full}] below")
+                continue
             out.append(line)
+        out_segments.append((table, out))
+    had_table = {t for t, _ in segments}
+    for full in values:
+        group, key = full.split(".", 1)
+        if full in done or full not in had_table:
             continue
-        match = _KEY.match(line)
-        if match and table == "" and match.group(2) == "name":
-            named = True
-            out.append(f'{match.group(1)}name = "{name}"')
-            continue
-        full = f"{table}.{match.group(2)}" if match else ""
-        if match and full in values:
-            if not _NUMBER.match(match.group(4).strip()):
-                raise ParameterError(
-                    f"cannot write the fitted {full}: its value in the start file is not a plain "
-                    f"number ({match.group(4).strip()!r})"
-                )
-            indent, key, equals = match.group(1), match.group(2), match.group(3)
-            out.append(f"{indent}{key}{equals}{number(values[full])}  # {comments[full]}")
-            done.add(full)
-            continue
-        out.append(line)
+        # The start file tabulated this parameter: the constant goes into its group.
+        for table, out in out_segments:
+            if table == group:
+                at = len(out)
+                while at > 1 and not out[at - 1].strip():
+                    at -= 1
+                out.insert(at, f"{key} = {number(values[full])}  # {comments[full]}")
+                done.add(full)
+                break
     missing = [k for k in values if k not in done]
     if missing:
         raise ParameterError(
             f"cannot write the fitted value(s) {', '.join(missing)}: not found as 'key = number' "
             "in their table of the start file"
         )
+    if point is not None and "operating_point" not in had_table:
+        first = next((i for i, (t, _) in enumerate(out_segments) if t), len(out_segments))
+        block = [
+            "[operating_point]  # added by the fit: the files' median wheel load and pressure",
+            f"pressure_pa = {number(point.pressure)}  # Pa",
+            f"load_n = {number(point.load)}  # N",
+            "",
+        ]
+        out_segments.insert(first, ("operating_point", block))
+    lines = [line for _, seg in out_segments for line in seg]
     if not named:
-        out.insert(0, f'name = "{name}"')
-    return "\n".join(out) + "\n"
+        lines.insert(0, f'name = "{name}"')
+    for block in tables.values():
+        while lines and not lines[-1].strip():
+            lines.pop()
+        lines += ["", *block]
+    return "\n".join(lines) + "\n"
+
+
+def _interval(e: Estimate) -> str:
+    text = (
+        f"95 % interval [{e.low:.6g}, {e.high:.6g}]"
+        if math.isfinite(e.std_error)
+        else "not determined by the data"
+    )
+    return text + ("; ON A BOUND of its range" if e.on_bound else "")
+
+
+def table_lines(spec: TableSpec, nodes: list[Estimate], files: str, unit: str) -> list[str]:
+    """The sub-table of a fitted table: its axes and its values, one node a line, each
+    commented with its coordinates and 95 % interval."""
+    lines = [f"[{spec.name}]  # {unit}, FITTED as a table from {files}"]
+    if spec.load:
+        lines.append(f"load_n = [{', '.join(number(v) for v in spec.load)}]  # N")
+    if spec.pressure:
+        lines.append(f"pressure_pa = [{', '.join(number(v) for v in spec.pressure)}]  # Pa")
+    rows, columns = spec.shape
+    lines.append("values = [")
+    for i in range(rows):
+        indent = "  "
+        if spec.load and spec.pressure:
+            lines.append(f"  [  # {node_label(None, spec.pressure[i])}")
+            indent = "    "
+        for j in range(columns):
+            e = nodes[i * columns + j]
+            lines.append(f"{indent}{number(e.value)},  # {spec.node_label(i, j)}: {_interval(e)}")
+        if spec.load and spec.pressure:
+            lines.append("  ],")
+    lines.append("]")
+    return lines
 
 
 def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
     """The fitted tyre file's text for ``result`` (fitted from the files ``sources``)."""
     start = result.start_tyre
-    values: dict[str, float] = {e.name: e.value for e in result.estimates}
+    constants = [e for e in result.estimates if not e.table]
+    values: dict[str, float] = {e.name: e.value for e in constants}
     files = ", ".join(sources)
     comments = {}
-    for e in result.estimates:
+    for e in constants:
         interval = (
             f"[{e.low:.4g}, {e.high:.4g}] {e.unit}"
             if math.isfinite(e.std_error)
@@ -116,6 +219,15 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
         )
         bound = "; ON A BOUND of its range" if e.on_bound else ""
         comments[e.name] = f"FITTED: 95 % interval {interval}, from {files}{bound}"
+    tables = {
+        spec.name: table_lines(
+            spec,
+            [e for e in result.estimates if e.table and e.name == spec.name],
+            files,
+            _unit(spec.name),
+        )
+        for spec in result.tables
+    }
     for name, value in result.fixed.items():
         values[name] = value
         comments[name] = "FIXED at this value in the fit"
@@ -130,6 +242,8 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
                 mine = getattr(getattr(start, group), key)
                 if (
                     full not in values
+                    and full not in tables
+                    and start.table(full) is None
                     and isinstance(mine, int | float)
                     and mine != getattr(getattr(on_file, group), key)
                 ):
@@ -139,8 +253,14 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
         f"# Fitted by tractor-sim fit from {files} (loss {result.loss}),",
         f"# starting from {start.source}. Values not marked FITTED or FIXED are the start file's.",
     ]
-    body = edit(text if text is not None else render(start), values, comments, name)
+    point = result.tyre.operating_point if tables else None
+    body = edit(text if text is not None else render(start), values, comments, name, tables, point)
     return "\n".join(header) + "\n" + body
+
+
+def _unit(name: str) -> str:
+    group, key = name.split(".", 1)
+    return SCHEMA[group][key].unit
 
 
 def write_fitted(result: FitResult, path: str | Path, sources: Sequence[str]) -> Path:
@@ -150,8 +270,12 @@ def write_fitted(result: FitResult, path: str | Path, sources: Sequence[str]) ->
     loaded = params_from_dict(tomllib.loads(text), str(path))
     for e in result.estimates:
         group, key = e.name.split(".", 1)
-        back = float(getattr(getattr(loaded, group), key))
+        if e.table:
+            table = loaded.table(e.name)
+            back = math.nan if table is None else table.at(e.load or 0.0, e.pressure or 0.0)
+        else:
+            back = float(getattr(getattr(loaded, group), key))
         if not math.isclose(back, e.value, rel_tol=1e-9, abs_tol=1e-300):
-            raise ParameterError(f"{path}: {e.name} reads back as {back!r}, not {e.value!r}")
+            raise ParameterError(f"{path}: {e.label} reads back as {back!r}, not {e.value!r}")
     path.write_text(text)
     return path

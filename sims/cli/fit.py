@@ -4,8 +4,11 @@
 parameters to all files jointly and writes ``DIR/<tyre>-fitted.toml``, ``DIR/fit.json`` and
 ``DIR/fit.png``; ``tractor-sim fit --predict FITTED.toml DATA.csv ...`` reports a tyre file's
 residuals on files not used in its fit (``DIR/predict.json``, ``DIR/fit.png``). Values on the
-command line are SI (``--start lateral_c1=90e3`` in N/m^c2). The library is
-:mod:`hohenheim.fit`; :func:`demo_fit` is the demo's fit step.
+command line are SI (``--start lateral_c1=90e3`` in N/m^c2) except the inflation pressure and
+the table nodes, given as users speak: ``DATA.csv@1.6bar`` (a file's pressure, where it has no
+``pressure`` column in Pa), ``--table mu_y=load+pressure`` with ``--load-nodes-kn 10,20,30``
+and ``--pressure-nodes-bar 0.8,1.6``. The library is :mod:`hohenheim.fit`; :func:`demo_fit` is
+the demo's fit step.
 """
 
 from __future__ import annotations
@@ -54,6 +57,57 @@ def _assignment(option: str, text: str, value_required: bool) -> tuple[str, floa
     if not math.isfinite(value):
         raise UserError(f"{option} {text!r}: the value must be finite")
     return name.strip(), value
+
+
+_AT_BAR = re.compile(r"^(?P<path>.+)@(?P<bar>[^@]*?)\s*bar$")
+#: bar -> Pa.
+BAR = 1e5
+
+
+def file_argument(text: str) -> tuple[str, float | None]:
+    """``DATA.csv`` or ``DATA.csv@1.6bar``: the path and the pressure (Pa; None where not
+    given). A path that exists as written is taken whole."""
+    match = _AT_BAR.match(text)
+    if match is None or Path(text).exists():
+        return text, None
+    raw = match.group("bar").strip()
+    try:
+        bar = float(raw)
+    except ValueError:
+        raise UserError(
+            f"{text}: {raw!r} is not a pressure; write the file's inflation pressure as "
+            "DATA.csv@1.6bar"
+        ) from None
+    return match.group("path"), bar * BAR
+
+
+def read_files(texts: Sequence[str]) -> list[Measurement]:
+    """The measurement files of the command line (each ``DATA.csv[@Pbar]``)."""
+    measurements = []
+    for text in texts:
+        path, pressure = file_argument(text)
+        measurements.append(read_measurement(path, pressure))
+    return measurements
+
+
+def _tables(values: Sequence[str] | None) -> dict[str, list[str] | None]:
+    tables: dict[str, list[str] | None] = {}
+    for item in _split(values):
+        name, _, axes = item.partition("=")
+        tables[name.strip()] = [a.strip() for a in axes.split("+")] if axes.strip() else None
+    return tables
+
+
+def _nodes(option: str, text: str | None, scale: float) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        nodes = [float(v) * scale for v in text.split(",")]
+    except ValueError:
+        raise UserError(f"{option} {text!r}: expected numbers N1,N2,... (increasing)") from None
+    if not all(math.isfinite(v) for v in nodes):
+        raise UserError(f"{option} {text!r}: every node must be finite")
+    return nodes
 
 
 def _weights(text: str | None, count: int) -> list[float] | None:
@@ -114,8 +168,15 @@ def cmd_fit(args: argparse.Namespace) -> int:
         ):
             if given:
                 raise UserError(f"--predict checks a finished tyre file; {option} does not apply")
+        for option, given in (
+            ("--table", args.table),
+            ("--load-nodes-kn", args.load_nodes_kn),
+            ("--pressure-nodes-bar", args.pressure_nodes_bar),
+        ):
+            if given:
+                raise UserError(f"--predict checks a finished tyre file; {option} does not apply")
         tyre = load_tyre_option(args.predict)
-        measurements = [read_measurement(path) for path in args.files]
+        measurements = read_files(args.files)
         prediction = predict(tyre, measurements, normalise=args.normalise)
         from sims.viz.fit_plot import plot_fit
 
@@ -129,7 +190,10 @@ def cmd_fit(args: argparse.Namespace) -> int:
         print(f"  wrote {json_path} and {png}")
         return 0
     tyre = load_tyre_option(args.tyre)
-    measurements = [read_measurement(path) for path in args.files]
+    measurements = read_files(args.files)
+    tables = _tables(args.table)
+    if not tables and (args.load_nodes_kn or args.pressure_nodes_bar):
+        raise UserError("--load-nodes-kn and --pressure-nodes-bar set the nodes of --table")
     fix = dict(_assignment("--fix", t, False) for t in _split(args.fix))
     start = dict(_assignment("--start", t, True) for t in _split(args.start))
     params = _split(args.params) or None
@@ -142,6 +206,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
         loss=args.loss,
         weights=_weights(args.weights, len(measurements)),
         normalise=args.normalise,
+        tables=tables,
+        load_nodes=_nodes("--load-nodes-kn", args.load_nodes_kn, 1e3),
+        pressure_nodes=_nodes("--pressure-nodes-bar", args.pressure_nodes_bar, BAR),
     )
     sources = [m.name for m in measurements]
     title = f"fit of {tyre.name} to {', '.join(sources)} ({args.loss})"
@@ -160,10 +227,17 @@ def register(subparsers: Any) -> None:
         description="Fit tyre parameters to measurement files jointly (scipy least_squares "
         "through the rig's kernel), or with --predict check a tyre file on held-out files. "
         "Horizontal files: t,v_x,v_y,omega,F_z and the measured F_x and/or F_y; vertical "
-        "files: t, deflection or hub_height, F_z and optionally phi. SI units throughout.",
+        "files: t, deflection or hub_height, F_z and optionally phi. Either may have a column "
+        "pressure (Pa). SI units except the pressures and nodes given in bar and kN.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("files", nargs="+", metavar="DATA.csv", help="measurement files")
+    parser.add_argument(
+        "files",
+        nargs="+",
+        metavar="DATA.csv[@Pbar]",
+        help="measurement files; DATA.csv@1.6bar gives the inflation pressure of a file without "
+        "a pressure column (default: the tyre file's nominal pressure)",
+    )
     parser.add_argument(
         "--tyre",
         default=DEFAULT_TYRE,
@@ -192,6 +266,27 @@ def register(subparsers: Any) -> None:
         default=None,
         metavar="NAME=VALUE",
         help="start value of a fitted parameter (SI); repeatable",
+    )
+    parser.add_argument(
+        "--table",
+        action="append",
+        default=None,
+        metavar="NAME[=AXES]",
+        help="fit a parameter as a table over wheel load and/or inflation pressure, its nodes "
+        "fitted jointly with the shared parameters: AXES load, pressure or load+pressure "
+        "(default: every axis on which the files differ); comma-separated, repeatable",
+    )
+    parser.add_argument(
+        "--load-nodes-kn",
+        default=None,
+        metavar="L1,L2,...",
+        help="the tables' load nodes in kN (default: the files' wheel loads)",
+    )
+    parser.add_argument(
+        "--pressure-nodes-bar",
+        default=None,
+        metavar="P1,P2,...",
+        help="the tables' pressure nodes in bar (default: the files' pressures)",
     )
     parser.add_argument(
         "--loss",

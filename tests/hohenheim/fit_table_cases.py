@@ -27,6 +27,9 @@ MU_Y = ((0.76, 0.72, 0.68), (0.72, 0.68, 0.64))
 DT = 0.005  # s
 
 
+POINT = "[operating_point]\npressure_pa = 1.2e5\nload_n = 20e3\n"
+
+
 def _rows(values) -> str:
     return "[" + ", ".join("[" + ", ".join(f"{v!r}" for v in row) + "]" for row in values) + "]"
 
@@ -38,7 +41,7 @@ def truth_text() -> str:
     text = text.replace("vertical = 450e3 ", "# vertical: tabulated below ")
     axes = f"load_n = {list(LOADS)!r}\npressure_pa = {list(PRESSURES)!r}\n"
     return (
-        text.replace("\n[geometry]", "\n[operating_point]\npressure_pa = 1.2e5\nload_n = 20e3\n\n[geometry]")
+        text.replace("\n[geometry]", f"\n{POINT}\n[geometry]")
         + f"\n[tyre_ground.lateral_peak]\n{axes}values = {_rows(MU_Y)}\n"
         + f"\n[stiffness.vertical]\n{axes}values = {_rows(C_Z)}\n"
     )
