@@ -6,7 +6,8 @@ kernel does (:mod:`hohenheim.conditions`), so a file between two nodes (or one w
 varies) informs both neighbours, and every other fitted parameter is shared by all files.
 
 By default the nodes are the files' operating points: their wheel loads (the median of each
-file's ``F_z``) grouped where they lie within :data:`LOAD_TOLERANCE` of each other, and their
+file's ``F_z``; of a group holding horizontal files, whose load is a set input, theirs)
+grouped where they lie within :data:`LOAD_TOLERANCE` of each other, and their
 inflation pressures grouped within :data:`PRESSURE_TOLERANCE`; each node is its group's mean
 rounded to :data:`NODE_DIGITS` significant digits (rigs run at nominal loads and pressures; the
 median of a vertical test's load lies near, not at, its nominal load).
@@ -86,17 +87,35 @@ def node_label(load: float | None, pressure: float | None) -> str:
     return ", ".join(parts)
 
 
-def group_values(values: Sequence[float], tolerance: float) -> tuple[float, ...]:
+def group_values(
+    values: Sequence[float], tolerance: float, exact: Sequence[bool] | None = None
+) -> tuple[float, ...]:
     """The distinct operating points among ``values``: sorted, a value within ``tolerance``
     (relative) of its group's first joins it; each group's mean to :data:`NODE_DIGITS`
-    significant digits."""
-    groups: list[list[float]] = []
-    for v in sorted(values):
-        if groups and v - groups[-1][0] <= tolerance * abs(groups[-1][0]):
-            groups[-1].append(v)
+    significant digits. Where ``exact`` marks values that are set, not measured (the load
+    input of a horizontal file, not the measured load of a vertical one), a group's node is
+    the mean of those."""
+    flags = list(exact) if exact is not None else [True] * len(values)
+    groups: list[list[tuple[float, bool]]] = []
+    for v, flag in sorted(zip(values, flags, strict=True)):
+        if groups and v - groups[-1][0][0] <= tolerance * abs(groups[-1][0][0]):
+            groups[-1].append((v, flag))
         else:
-            groups.append([v])
-    return tuple(float(f"{math.fsum(g) / len(g):.{NODE_DIGITS}g}") for g in groups)
+            groups.append([(v, flag)])
+    nodes = []
+    for group in groups:
+        chosen = [v for v, flag in group if flag] or [v for v, _ in group]
+        nodes.append(float(f"{math.fsum(chosen) / len(chosen):.{NODE_DIGITS}g}"))
+    return tuple(nodes)
+
+
+def file_loads(measurements: Sequence[Measurement]) -> tuple[float, ...]:
+    """The files' distinct wheel loads (N), set loads preferred over measured ones."""
+    return group_values(
+        [m.load for m in measurements],
+        LOAD_TOLERANCE,
+        [m.kind == "horizontal" for m in measurements],
+    )
 
 
 def file_pressure(measurement: Measurement, tyre: TyreParams) -> float | None:
@@ -136,7 +155,7 @@ def _axis_nodes(
     given: Sequence[float] | None,
 ) -> tuple[float, ...]:
     if axis == "load":
-        points = group_values([m.load for m in measurements], LOAD_TOLERANCE)
+        points = file_loads(measurements)
         if given is not None:
             return _check_nodes("--load-nodes-kn", given, LOAD_RANGE, "kN")
         if len(points) < 2:
@@ -193,7 +212,7 @@ def table_specs(
                 except ParameterError:
                     continue
             if not chosen:
-                loads = group_values([m.load for m in measurements], LOAD_TOLERANCE)
+                loads = file_loads(measurements)
                 pressures = [file_pressure(m, tyre) for m in measurements]
                 known = [p for p in pressures if p is not None]
                 at = _where(loads, 1e3, "kN")
