@@ -2,6 +2,8 @@
 
 One job per module: :mod:`~hohenheim.fit.measurement` reads and validates measurement files,
 :mod:`~hohenheim.fit.parameters` chooses, bounds and scales the parameter vector,
+:mod:`~hohenheim.fit.tables` places the nodes of parameters fitted as tables over wheel load
+and inflation pressure,
 :mod:`~hohenheim.fit.residuals` simulates the files with the rig's compiled kernel,
 :mod:`~hohenheim.fit.solve` runs the joint least-squares fit,
 :mod:`~hohenheim.fit.statistics` and :mod:`~hohenheim.fit.identifiability` say how well the
