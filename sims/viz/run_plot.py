@@ -24,6 +24,7 @@ from sims.vehicle_model import WHEELS  # noqa: E402
 
 if TYPE_CHECKING:
     from sims.scenario import Scenario
+    from sims.tractor_config import Seat
 
 COLOURS = {"fl": "tab:blue", "fr": "tab:orange", "rl": "tab:green", "rr": "tab:red"}
 #: Left wheels solid, right wheels dashed (equal forces left and right stay visible).
@@ -115,12 +116,31 @@ def tyre_figure(columns: dict[str, np.ndarray], title: str) -> plt.Figure:
     return fig
 
 
-def plot_run(columns: dict[str, np.ndarray], title: str, out_dir: Path) -> list[Path]:
-    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); returns paths."""
+def plot_run(
+    columns: dict[str, np.ndarray],
+    title: str,
+    out_dir: Path,
+    seat: Seat | None = None,
+    settle: float = 0.0,
+) -> list[Path]:
+    """Write ``run.png`` (motion, seat) and ``tyres.png`` (forces per wheel); with a suspended
+    ``seat`` (and the floor columns recorded) also ``seat_transmissibility.png`` (the run's
+    cushion/floor estimate over ``t >= settle`` s beside the 1-DOF formula); returns paths."""
     paths = []
     for figure, name in ((run_figure, "run.png"), (tyre_figure, "tyres.png")):
         fig = figure(columns, title)
         fig.savefig(out_dir / name, dpi=110)
         plt.close(fig)
         paths.append(out_dir / name)
+    if seat is not None and "floor_az" in columns:
+        from sims.analysis.seat import run_transmissibility
+        from sims.viz.configuration_plot import plot_seat_transmissibility
+
+        t = columns["t"]
+        window = t >= settle
+        if window.sum() > 16:
+            dt = float(np.median(np.diff(t)))
+            run = run_transmissibility(columns["floor_az"][window], columns["seat_az"][window], dt)
+            path = out_dir / "seat_transmissibility.png"
+            paths.append(plot_seat_transmissibility(seat, path, run=run))
     return paths
