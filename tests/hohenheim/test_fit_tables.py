@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 import tomllib
 
+import numpy as np
 import pytest
 from fit_table_cases import C_Z, HERE, LOADS, MU_Y, PRESSURES, truth_tyre, write_files
 
-from hohenheim import load_tyre
+from hohenheim import load_tyre, rig
 from hohenheim.fit import fit, read_measurement
 from hohenheim.fit.report import fit_dict
 from hohenheim.fit.tables import group_values
@@ -170,3 +171,18 @@ def test_a_pressure_beyond_a_start_table_is_refused(clean) -> None:
     with pytest.raises(ParameterError, match="2 bar is outside 0.8 to 1.6 bar"):
         fit([*files, high], shipped, params=SHARED, tables={"mu_y": None})
     assert math.isfinite(high.load)
+
+
+def test_replay_with_tables_equals_the_rig_run_sample_by_sample(truth) -> None:
+    # The fit's batched replay interpolates the tables at each step's load and the file's
+    # pressure exactly as the rig's TyreModel does (a load ramp crosses the load nodes).
+    inputs = rig.steer_ramp(truth, 1.0, math.radians(20), math.radians(10), 15e3, 0.005, 0.5)
+    inputs = rig.RigInputs(
+        inputs.t, inputs.v_x, inputs.v_y, inputs.omega, np.linspace(5e3, 35e3, len(inputs.t))
+    )
+    for pressure in (0.9e5, 1.5e5):
+        batch = rig.replay_forces([truth, truth.without_tables(), truth], inputs, pressure)
+        single = rig.run(truth, inputs, pressure=pressure)
+        assert np.array_equal(batch[0, :, 1], single["F_y"])
+        assert np.array_equal(batch[2], batch[0])
+        assert not np.allclose(batch[1, :, 1], batch[0, :, 1])
