@@ -217,7 +217,9 @@ def test_random_inputs_give_finite_forces_within_friction(
     params = load_tyre(tyre)
     model = TyreModel([params])
     model.state[0] = [f_x, f_y]
-    mu_x, mu_y = params.tyre_ground.longitudinal_peak, params.tyre_ground.lateral_peak
+    # The peaks at this load (the shipped tyres tabulate them over load and pressure).
+    mu_x = params.value("tyre_ground.longitudinal_peak", load)
+    mu_y = params.value("tyre_ground.lateral_peak", load)
     for _ in range(steps):
         result = model.step([v_x], [v_y], [omega], [load], dt, friction)
         assert np.all(np.isfinite(model.outputs)) and np.all(np.isfinite(model.state))
@@ -251,8 +253,11 @@ def test_random_constant_inputs_settle_within_friction(v_x, v_y, omega, load):
         history.append((result.force_x[0], result.force_y[0]))
     tail = np.array(history[-50:])
     assert np.all(np.isfinite(tail))
-    assert np.all(np.abs(tail[:, 0]) <= MU_X * load + 1e-9)
-    assert np.all(np.abs(tail[:, 1]) <= MU_Y * load + 1e-9)
+    # The peaks at this load (the shipped tyre tabulates them over load and pressure).
+    mu_x = REAR.value("tyre_ground.longitudinal_peak", load)
+    mu_y = REAR.value("tyre_ground.lateral_peak", load)
+    assert np.all(np.abs(tail[:, 0]) <= mu_x * load + 1e-9)
+    assert np.all(np.abs(tail[:, 1]) <= mu_y * load + 1e-9)
     # Slow cases (creep) may still drift slowly, but never jump between steps.
     assert np.max(np.abs(np.diff(tail, axis=0))) < 1e-3 * max(load, 1.0) + 1e-9
 
