@@ -6,13 +6,19 @@ value is commented with its 95 % interval and the files it came from. A paramete
 table (:mod:`hohenheim.fit.tables`) is written as a sub-table ``[group.key]`` (the format of
 :mod:`hohenheim.params`) at the end of the file, each node value commented with its interval;
 its plain ``key = number`` line, or its old sub-table, goes, and an ``[operating_point]`` is
-added where the start file has none. A constant fitted where the start file has a table
-replaces that table by ``key = number`` in its group. The result is checked by loading it back
-with the same validation as :func:`hohenheim.params.load_tyre`.
+added where the start file has none. The result is checked by loading it back with the same
+validation as :func:`hohenheim.params.load_tyre`.
+
+A key fitted (or fixed) as one constant that the start file tabulates over wheel load and
+inflation pressure keeps the start file's trends: its table is scaled so that its value at the
+fit's reference conditions (the measurements' mean wheel load and the nominal pressure) is the
+fitted value, and written as a new sub-table at the end of the file (the old one is dropped).
+Fitting the trends themselves is ``--table`` (:mod:`hohenheim.fit.tables`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
@@ -22,6 +28,7 @@ from pathlib import Path
 
 from hohenheim.fit.solve import Estimate, FitResult
 from hohenheim.fit.tables import TableSpec, node_label
+from hohenheim.operating import ParameterTable
 from hohenheim.params import SCHEMA, OperatingPoint, ParameterError, TyreParams, params_from_dict
 
 _TABLE = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
@@ -67,6 +74,23 @@ def number(value: float) -> str:
     return text if any(c in text for c in ".e") else text + ".0"
 
 
+def table_text(table: ParameterTable, comment: str) -> list[str]:
+    """A parameter table as TOML lines (``[group.key]``, its axes and values)."""
+    lines = [f"[{table.name}]  # {comment}"]
+    if table.load:
+        lines.append(f"load_n = [{', '.join(number(v) for v in table.load)}]")
+    if table.pressure:
+        lines.append(f"pressure_pa = [{', '.join(number(v) for v in table.pressure)}]")
+    rows = [f"[{', '.join(number(v) for v in row)}]" for row in table.values]
+    if table.load and table.pressure:
+        lines += ["values = [", *(f"  {row}," for row in rows), "]"]
+    elif table.load:
+        lines.append(f"values = {rows[0]}")
+    else:
+        lines.append(f"values = [{', '.join(number(row[0]) for row in table.values)}]")
+    return lines
+
+
 def _segments(text: str) -> list[tuple[str, list[str]]]:
     """The file as ``(table name, lines)``: the top level (name ``""``) then one segment per
     table header (its header line first). Lines inside a multi-line array are never headers."""
@@ -105,7 +129,8 @@ def edit(
 ) -> str:
     """``text`` with each ``group.key`` of ``values`` set (and its comment replaced by
     ``comments[key]``), the top-level ``name`` set to ``name``, and each ``group.key`` of
-    ``tables`` written as the given sub-table lines (replacing its plain key or old table);
+    ``tables`` written as the given sub-table lines at the end (replacing its plain key or old
+    table);
     ``point`` is written as ``[operating_point]`` where the file has none."""
     tables = dict(tables or {})
     segments = _segments(text)
@@ -113,8 +138,8 @@ def edit(
     named = False
     out_segments: list[tuple[str, list[str]]] = []
     for table, lines in segments:
-        if table in tables or (table in values and table.count(".") == 1):
-            continue  # an old sub-table of a parameter written anew (a table or a constant)
+        if table in tables:
+            continue  # the old sub-table of a parameter written anew
         out = []
         for line in lines:
             match = _KEY.match(line)
@@ -133,19 +158,6 @@ def edit(
             out.append(line)
         out_segments.append((table, out))
     had_table = {t for t, _ in segments}
-    for full in values:
-        group, key = full.split(".", 1)
-        if full in done or full not in had_table:
-            continue
-        # The start file tabulated this parameter: the constant goes into its group.
-        for table, out in out_segments:
-            if table == group:
-                at = len(out)
-                while at > 1 and not out[at - 1].strip():
-                    at -= 1
-                out.insert(at, f"{key} = {number(values[full])}  # {comments[full]}")
-                done.add(full)
-                break
     missing = [k for k in values if k not in done]
     if missing:
         raise ParameterError(
@@ -204,8 +216,18 @@ def table_lines(spec: TableSpec, nodes: list[Estimate], files: str, unit: str) -
     return lines
 
 
-def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
-    """The fitted tyre file's text for ``result`` (fitted from the files ``sources``)."""
+def scaled_table(table: ParameterTable, value: float, load: float, pressure: float):
+    """``table`` scaled so that its value at ``load`` (N), ``pressure`` (Pa) is ``value``."""
+    factor = value / table.at(load, pressure)
+    rows = tuple(tuple(v * factor for v in row) for row in table.values)
+    return dataclasses.replace(table, values=rows), factor
+
+
+def fitted_text(
+    result: FitResult, sources: Sequence[str], reference_load: float | None = None
+) -> str:
+    """The fitted tyre file's text for ``result`` (fitted from the files ``sources``, whose
+    mean wheel load is ``reference_load``, N; default the start file's operating point)."""
     start = result.start_tyre
     constants = [e for e in result.estimates if not e.table]
     values: dict[str, float] = {e.name: e.value for e in constants}
@@ -249,11 +271,24 @@ def fitted_text(result: FitResult, sources: Sequence[str]) -> str:
                 ):
                     values[full] = float(mine)
                     comments[full] = "the fit's start value (differs from the start file)"
+    # Constants the start file tabulates: its table scaled to them (trends kept).
+    on_start = params_from_dict(tomllib.loads(text), start.source) if text is not None else None
+    load, pressure = _reference(start if on_start is None else on_start, reference_load)
+    for full in list(values):
+        original = on_start.table(full) if on_start is not None else None
+        if original is None:
+            continue
+        scaled, factor = scaled_table(original, values.pop(full), load, pressure)
+        comment = comments.pop(full) + (
+            f"; the start file's table scaled by {factor:.6g} to the fitted value at "
+            f"{load:g} N, {pressure:g} Pa (its trends over load and pressure ASSUMED as there)"
+        )
+        tables[full] = table_text(scaled, comment)
     header = [
         f"# Fitted by tractor-sim fit from {files} (loss {result.loss}),",
         f"# starting from {start.source}. Values not marked FITTED or FIXED are the start file's.",
     ]
-    point = result.tyre.operating_point if tables else None
+    point = result.tyre.operating_point if result.tables else None
     body = edit(text if text is not None else render(start), values, comments, name, tables, point)
     return "\n".join(header) + "\n" + body
 
@@ -263,18 +298,32 @@ def _unit(name: str) -> str:
     return SCHEMA[group][key].unit
 
 
-def write_fitted(result: FitResult, path: str | Path, sources: Sequence[str]) -> Path:
-    """Write the fitted tyre file to ``path`` and check it loads back with the fitted values."""
+def _reference(tyre: TyreParams, load: float | None) -> tuple[float, float]:
+    """The conditions (N, Pa) a fitted constant belongs to."""
+    point = tyre.operating_point
+    default_load = point.load if point is not None else 0.0
+    return (default_load if load is None else load), tyre._pressure(None)
+
+
+def write_fitted(
+    result: FitResult,
+    path: str | Path,
+    sources: Sequence[str],
+    reference_load: float | None = None,
+) -> Path:
+    """Write the fitted tyre file to ``path`` and check it loads back with the fitted values
+    (a constant the start file tabulates at ``reference_load``, N, see :func:`fitted_text`;
+    a fitted table at each node)."""
     path = Path(path)
-    text = fitted_text(result, sources)
+    text = fitted_text(result, sources, reference_load)
     loaded = params_from_dict(tomllib.loads(text), str(path))
+    load, pressure = _reference(loaded, reference_load)
     for e in result.estimates:
-        group, key = e.name.split(".", 1)
         if e.table:
             table = loaded.table(e.name)
             back = math.nan if table is None else table.at(e.load or 0.0, e.pressure or 0.0)
         else:
-            back = float(getattr(getattr(loaded, group), key))
+            back = loaded.value(e.name, load, pressure)
         if not math.isclose(back, e.value, rel_tol=1e-9, abs_tol=1e-300):
             raise ParameterError(f"{path}: {e.label} reads back as {back!r}, not {e.value!r}")
     path.write_text(text)
