@@ -24,7 +24,13 @@ from hohenheim.fit.measurement import Measurement
 from hohenheim.fit.parameters import ParameterSpace, resolve_name, select, unit_of, value_of
 from hohenheim.fit.residuals import Problem, check_varies
 from hohenheim.fit.statistics import uncertainty
-from hohenheim.fit.tables import TableSpec, file_pressure, operating_point, table_specs
+from hohenheim.fit.tables import (
+    PRESSURE_TOLERANCE,
+    TableSpec,
+    file_pressure,
+    operating_point,
+    table_specs,
+)
 from hohenheim.params import ParameterError, TyreParams
 
 LOSSES = ("linear", "soft_l1")
@@ -243,13 +249,30 @@ def _overrides(
     return fixed, starts
 
 
-def _check_pressures(measurements: Sequence[Measurement], base: TyreParams, fitted: set[str]):
+def _check_pressures(
+    measurements: Sequence[Measurement],
+    base: TyreParams,
+    fitted: set[str],
+    specs: Sequence[TableSpec] = (),
+) -> None:
     """Every file's pressure within the pressure axis of each table of the start tyre that is
-    not fitted (beyond it the table would be clamped: an extrapolation)."""
+    not fitted, and of each fitted table (to :data:`~hohenheim.fit.tables.PRESSURE_TOLERANCE`):
+    beyond it the table would be read clamped, an extrapolation."""
     for m in measurements:
         pressure = file_pressure(m, base)
         if pressure is None:
             continue
+        for spec in specs:
+            if not spec.pressure:
+                continue
+            low, high = spec.pressure[0], spec.pressure[-1]
+            slack = PRESSURE_TOLERANCE * low
+            if not low - slack <= pressure <= high + slack:
+                raise ParameterError(
+                    f"{m.path}: inflation pressure {pressure / 1e5:g} bar is outside {low / 1e5:g} "
+                    f"to {high / 1e5:g} bar, the pressure nodes of --table {spec.name}; add a node "
+                    "beyond it (--pressure-nodes-bar) or leave the file out"
+                )
         for table in base.tables:
             low, high = table.pressure_range()
             if table.name not in fitted and not low <= pressure <= high:
@@ -299,7 +322,7 @@ def fit(
             raise ParameterError(f"--start {name}: not among the fitted parameters")
     specs = table_specs(requested_tables, measurements, base, load_nodes, pressure_nodes)
     point = operating_point(base, measurements) if specs else None
-    _check_pressures(measurements, base, set(names) | set(requested_tables))
+    _check_pressures(measurements, base, set(names) | set(requested_tables), specs)
     space = ParameterSpace.build(base, names, specs, point)
     problem = Problem(measurements, space, weights, normalise)
 

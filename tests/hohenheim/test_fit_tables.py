@@ -186,3 +186,17 @@ def test_replay_with_tables_equals_the_rig_run_sample_by_sample(truth) -> None:
         assert np.array_equal(batch[0, :, 1], single["F_y"])
         assert np.array_equal(batch[2], batch[0])
         assert not np.allclose(batch[1, :, 1], batch[0, :, 1])
+
+
+def test_a_pressure_column_must_hold_one_pressure(clean, tmp_path) -> None:
+    lines = clean[0].path.read_text().splitlines()
+    column = lines[0].split(",").index("pressure")
+    rows = [r.split(",") for r in lines[1:]]
+    rows[5][column] = "0.9e5"  # 12.5 % above the file's 0.8 bar
+    bad = tmp_path / "drift.csv"
+    bad.write_text("\n".join([lines[0], *(",".join(r) for r in rows)]) + "\n")
+    with pytest.raises(ParameterError, match=r"drift.csv: row 7, column pressure: 90000 Pa is"):
+        read_measurement(bad)
+    with pytest.raises(ParameterError, match="has a column pressure and a pressure given"):
+        read_measurement(clean[0].path, 1.6e5)
+    assert read_measurement(clean[0].path).pressure == PRESSURES[0]

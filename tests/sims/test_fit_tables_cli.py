@@ -78,6 +78,11 @@ def test_a_pressure_outside_its_range_is_one_line(ramps, tmp_path, capsys) -> No
     _one_line(capsys, "column pressure (Pa): inflation pressure 0.05 bar (5000 Pa) is out of range")
     assert main(["fit", f"{path}@high bar", "--tyre", CONSTANT, "--out", str(tmp_path)]) == 2
     _one_line(capsys, "'high' is not a pressure")
+    # Outside the pressure nodes of the table asked for (it would be read clamped).
+    argv = ["fit", *[_arg(p, pressure) for (_, pressure), p in ramps.items()], "--tyre", CONSTANT]
+    argv += ["--table", "mu_y", "--pressure-nodes-bar", "0.8,1.2", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    _one_line(capsys, "1.6 bar is outside 0.8 to 1.2 bar, the pressure nodes of --table")
 
 
 def test_files_at_one_operating_point_cannot_make_a_table(ramps, tmp_path, capsys) -> None:
