@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from hohenheim.fit.solve import Estimate, FileFit, FitResult, Prediction
-from hohenheim.fit.tables import TableSpec
+from hohenheim.fit.tables import TableSpec, node_label
 
 
 def _num(value: float) -> float | None:
@@ -143,8 +143,6 @@ def _g(value: float, width: int = 11) -> str:
 
 def _row_label(e: Estimate) -> str:
     if e.table:
-        from hohenheim.fit.tables import node_label
-
         return f"{e.symbol} {node_label(e.load, e.pressure)}"
     return f"{e.symbol} {e.name.split('.', 1)[0]}"
 

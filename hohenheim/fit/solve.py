@@ -28,6 +28,7 @@ from hohenheim.fit.tables import (
     PRESSURE_TOLERANCE,
     TableSpec,
     file_pressure,
+    node_label,
     operating_point,
     table_specs,
 )
@@ -70,8 +71,6 @@ class Estimate:
         """``group.key`` and, for a table node, its coordinates (``... at 20 kN, 1.6 bar``)."""
         if not self.table:
             return self.name
-        from hohenheim.fit.tables import node_label
-
         return f"{self.name} at {node_label(self.load, self.pressure)}"
 
 
