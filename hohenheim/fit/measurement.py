@@ -22,12 +22,14 @@ beyond 0.05 s, no measured force).
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from hohenheim.datafiles import read_text
 from hohenheim.operating import PRESSURE_RANGE
 from hohenheim.params import ParameterError
 from hohenheim.rig import RigInputs
@@ -84,12 +86,8 @@ class Measurement:
 
 
 def _read_table(path: Path) -> tuple[list[str], list[list[str]]]:
-    try:
-        handle = path.open(newline="")
-    except OSError as err:
-        raise ParameterError(f"{path}: cannot read measurement file ({err.strerror})") from None
-    with handle:
-        rows = list(csv.reader(handle))
+    text = read_text(path, "measurement", ParameterError)  # UTF-8, a byte-order mark accepted
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows:
         raise ParameterError(f"{path}: empty file; expected a header row and data rows")
     header = [h.strip() for h in rows[0]]
@@ -104,7 +102,13 @@ def _columns(path: Path, header: list[str], rows: list[list[str]], wanted: list[
     data = np.empty((len(rows), len(wanted)))
     for number, row in enumerate(rows, start=2):
         for j, name in enumerate(wanted):
-            cell = row[index[name]].strip() if index[name] < len(row) else ""
+            if index[name] >= len(row):
+                absent = [c for c in wanted if index[c] >= len(row)]
+                raise ParameterError(
+                    f"{path}: row {number} has {len(row)} value(s) but the header has "
+                    f"{len(header)} columns; missing: {', '.join(absent)}"
+                )
+            cell = row[index[name]].strip()
             try:
                 value = float(cell)
             except ValueError:

@@ -36,6 +36,7 @@ from hohenheim.fit.report import (
     write_json,
 )
 from hohenheim.fit.tyre_file import write_fitted
+from sims.cli.help import Formatter
 from sims.cli.rig import DEFAULT_TYRE, KMH, load_tyre_option
 from sims.errors import UserError
 
@@ -244,7 +245,7 @@ def register(subparsers: Any) -> None:
         "Horizontal files: t,v_x,v_y,omega,F_z and the measured F_x and/or F_y; vertical "
         "files: t, deflection or hub_height, F_z and optionally phi. Either may have a column "
         "pressure (Pa). SI units except the pressures and nodes given in bar and kN.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=Formatter,
     )
     parser.add_argument(
         "files",

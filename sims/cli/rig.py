@@ -16,6 +16,7 @@ import numpy as np
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig, shipped_tyres
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
+from sims.cli.help import Formatter
 from sims.errors import UserError
 
 DEFAULT_TYRE = "520-70R38"
@@ -81,13 +82,15 @@ def _common(args: argparse.Namespace) -> tuple[TyreParams, float, float]:
     """The tyre at the rig's constant wheel load and pressure (tabulated parameters read
     there), the load (N) and the time step (s)."""
     dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
-    load = check_range("--wheel-load-n", args.wheel_load_n, 0.0, 2e5, "N", low_open=True)
+    load = check_range(
+        "--wheel-load-n", args.wheel_load_n, 0.0, rig.MAX_WHEEL_LOAD, "N", low_open=True
+    )
     tyre = load_tyre_option(args.tyre)
     return tyre.at_conditions(load, pressure_option(args, tyre)), load, dt
 
 
 def _speed(value_kmh: float) -> float:
-    return check_range("--speed-kmh", value_kmh, 0.0, 80.0, "km/h", low_open=True) * KMH
+    return check_range("--speed-kmh", value_kmh, 0.0, rig.MAX_SPEED_KMH, "km/h", True) * KMH
 
 
 def write_outputs(
@@ -206,10 +209,6 @@ def cmd_csv(args: argparse.Namespace) -> int:
 # --- registration -----------------------------------------------------------------------------
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    pass
-
-
 def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
@@ -227,7 +226,11 @@ def _common_parser(with_load_and_dt: bool = True) -> argparse.ArgumentParser:
     )
     if with_load_and_dt:
         common.add_argument(
-            "--wheel-load-n", type=float, default=20e3, metavar="N", help="wheel load, (0, 2e5] N"
+            "--wheel-load-n",
+            type=float,
+            default=20e3,
+            metavar="N",
+            help=f"wheel load, (0, {rig.MAX_WHEEL_LOAD:g}] N",
         )
         common.add_argument(
             "--dt", type=float, default=0.002, metavar="S", help="time step, (0, 0.05] s"
@@ -239,7 +242,7 @@ def _add(
     subparsers: Any, name: str, help_: str, parents: list[argparse.ArgumentParser]
 ) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
-        name, help=help_, description=help_, parents=parents, formatter_class=_Formatter
+        name, help=help_, description=help_, parents=parents, formatter_class=Formatter
     )
     parser.add_argument(
         "--out",
@@ -256,9 +259,14 @@ def register(subparsers: Any) -> None:
         "rig",
         help="virtual single wheel tester (one tyre, kinematic inputs)",
         description="Virtual single wheel tester: one tyre driven by prescribed hub velocities, "
-        "spin rate and wheel load. Speeds in km/h, angles in deg; outputs in SI units.",
+        "spin rate and wheel load, as on the paper's rig. Speeds in km/h, angles in deg; outputs "
+        "in SI units. Each run writes DIR/timeseries.csv and DIR/rig.png and prints a summary; "
+        "`tractor-sim rig RIG_COMMAND --help` describes each.",
+        formatter_class=Formatter,
     )
-    rig_sub = rig_parser.add_subparsers(dest="rig_command", metavar="RIG_COMMAND", required=True)
+    rig_sub = rig_parser.add_subparsers(
+        dest="rig_command", metavar="RIG_COMMAND", required=True, help="one of:"
+    )
     common = _common_parser()
 
     p = _add(
@@ -267,7 +275,12 @@ def register(subparsers: Any) -> None:
         "pulled (free-rolling) wheel; slip angle ramped at the steering rate, then held",
         [common],
     )
-    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.add_argument(
+        "--speed-kmh",
+        type=float,
+        default=2.0,
+        help=f"travel speed, (0, {rig.MAX_SPEED_KMH:g}] km/h",
+    )
     p.add_argument(
         "--steer-rate-deg-s", type=float, default=5.0, help="steering rate, (0, 360] deg/s"
     )
@@ -299,7 +312,12 @@ def register(subparsers: Any) -> None:
         default=0.0,
         help="time held at --slip-from first so the deflections settle, [0, 3600] s",
     )
-    p.add_argument("--speed-kmh", type=float, default=2.0, help="travel speed, (0, 80] km/h")
+    p.add_argument(
+        "--speed-kmh",
+        type=float,
+        default=2.0,
+        help=f"travel speed, (0, {rig.MAX_SPEED_KMH:g}] km/h",
+    )
     p.set_defaults(func=cmd_slip_sweep)
 
     p = _add(

@@ -14,7 +14,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from sims.cli.arguments import add_scenario_arguments
+from sims.cli.arguments import add_scenario_arguments, check_writable
+from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 
 
@@ -23,15 +24,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "run",
         help="drive a scenario headless; write timeseries.csv, summary.json and plots",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=command_description(__doc__),
+        formatter_class=Formatter,
     )
     add_scenario_arguments(parser)
-    parser.add_argument("--out", type=Path, default=None, help="output folder (out/run/<name>)")
-    parser.add_argument("--duration-s", type=float, default=None, help="override duration_s")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/run/<scenario name>)",
+    )
+    parser.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="simulated time, s (default: the scenario's duration_s)",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(
-        "--video", type=Path, default=None, help="also render an MP4 video of the run to FILE"
+        "--video",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also render an MP4 (or .gif) video of the run to FILE, after its other outputs",
     )
     parser.set_defaults(func=run)
 
@@ -46,10 +62,14 @@ def _json_ready(value: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
+    no_video: UserError | None = None  # why the video cannot be made (said after the run)
     if args.video is not None:  # choose the GL backend before MuJoCo is imported
         from sims.viz.gl import gl_backend
 
-        gl_backend()
+        try:
+            gl_backend()
+        except UserError as err:
+            no_video = err
     from sims.analysis.metrics import run_summary
     from sims.cli.progress import Progress
     from sims.scenario import load_scenario
@@ -61,10 +81,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("out") / "run" / scenario.name
     out.mkdir(parents=True, exist_ok=True)
-    if args.video is not None:
-        from sims.viz.scenario_video import render_scenario
-
-        render_scenario(scenario, args.video, progress=Progress("render", unit="s simulated"))
+    print(scenario.plan(), flush=True)
     sim = scenario.build()
     progress = Progress(f"{scenario.name}", unit="s simulated")
     failure: SimulationError | None = None
@@ -139,4 +156,23 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {event}")
     if failure is not None:
         raise failure
+    if args.video is not None:  # last: a video that cannot be made costs no other output
+        if no_video is not None:
+            raise UserError(f"--video {args.video}: {no_video}")
+        _render_video(scenario, args.video)
     return 0
+
+
+def _render_video(scenario: Any, path: Path) -> None:
+    from sims.cli.progress import Progress
+    from sims.viz.scenario_video import render_scenario
+
+    check_writable(path, "--video")
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise UserError(f"--video {path}: the file name must end in .mp4 or .gif")
+    bar = Progress("render", unit="s simulated")
+    try:
+        render_scenario(scenario, path, progress=bar)
+    finally:
+        bar.close()
+    print(f"  wrote {path}")
