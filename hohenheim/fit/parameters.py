@@ -8,6 +8,10 @@ excited horizontal force the spring ``c1, c2``, the damping ``d`` and the curve'
 of that direction; for a vertical test ``c_z, d_z``, and the runout ``e_ro, phi_ro`` when the
 file has the rotation angle ``phi``.
 
+A parameter fitted as a table (:mod:`hohenheim.fit.tables`) enters as one scaled parameter per
+node, after the constants, each starting from the start tyre's value at that node; the tyre of
+a parameter vector holds the fitted tables in place of the start's.
+
 Bounds are the ranges of :data:`hohenheim.params.SCHEMA`. The optimiser works on scaled
 values: ``ln(value)`` where the range spans two decades or more and the start is positive (a
 zero lower bound is floored at :data:`LOG_FLOOR` times the upper one), else
