@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
+from hohenheim import conditions as tc
 from hohenheim import kernel as tk
 from hohenheim.cache import drop_stale_cache
 from sims import driver as drv
@@ -53,7 +54,8 @@ from sims.terrain import H_FRICTION, H_GRADE_X, H_GRADE_Y, footprint_ground
 # The coupling inlines the kernel, the curves, the driver and the terrain: recompile when any
 # of them changed.
 drop_stale_cache(
-    __file__, [tk.__file__, tk.curves.__file__, drv.__file__, terrain.__file__, mjc.__file__]
+    __file__,
+    [tk.__file__, tc.__file__, tk.curves.__file__, drv.__file__, terrain.__file__, mjc.__file__],
 )
 
 # Per-wheel layout (int64 columns).
@@ -283,6 +285,11 @@ class Tyres(NamedTuple):
     terrain_header: np.ndarray  # terrain.HEADER_FIELDS
     terrain_heights: np.ndarray  # the terrain grid (m)
     footprint_samples: int  # terrain samples along the footprint; 0: a plane
+    # Parameter tables over load and pressure (hohenheim.conditions.OperatingTables):
+    op_entries: np.ndarray  # the packed tables
+    op_wheels: np.ndarray  # per wheel: where its tables start, its pressure now
+    pressure_programme: np.ndarray  # per wheel: (t_s, Pa) points of its pressure programme
+    pressure_programme_n: np.ndarray  # per wheel: how many points it has
 
 
 class Fleet(NamedTuple):
@@ -331,11 +338,17 @@ def tyre_forces(
     dt: float,
     tyre_out: np.ndarray,
     wheel_out: np.ndarray,
+    op_entries: np.ndarray,
+    op_wheels: np.ndarray,
 ) -> None:
     """Advance every wheel's tyre states once over ``dt`` (s) and write its forces (N) and
     moments (N m) into ``xfrc``; ``tyre_out`` gets the kernel's outputs, ``wheel_out`` the
     per-wheel outputs (columns ``WO_*``). The arrays are MuJoCo's (``qpos`` ... ``subtree_com``)
-    and those of :class:`Tyres` (terrain: ``header``, ``heights``, ``n_samples``)."""
+    and those of :class:`Tyres` (terrain: ``header``, ``heights``, ``n_samples``).
+
+    A wheel with parameter tables (``op_entries``, ``op_wheels``: the packed
+    :class:`hohenheim.conditions.OperatingTables`) gets its tabulated parameters at this
+    step's wheel load and pressure first (``c_z``, ``d_z`` on the spring load)."""
     friction = header[H_FRICTION]
     grade_x, grade_y = header[H_GRADE_X], header[H_GRADE_Y]
     plane = 1.0 / math.sqrt(1.0 + grade_x * grade_x + grade_y * grade_y)
@@ -385,7 +398,13 @@ def tyre_forces(
         omega = wx * ax + wy * ay + wz * az
         phi = qpos[wheel_layout[w, WL_SPIN_QPOS]]
         phi_rate = qvel[wheel_layout[w, WL_SPIN_DOF]]
-        load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
+        if tc.tabulated(op_wheels, w):
+            load, radial = tc.vertical_force(
+                op_entries, op_wheels, w, p, height, height_rate, phi, phi_rate
+            )
+            tc.at_load(op_entries, op_wheels, w, p, load, dt)
+        else:
+            load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
         v_long = vx * ex + vy * ey + vz * ez
         v_lat = vx * lx + vy * ly + vz * lz
         out = tyre_out[w]
@@ -513,6 +532,7 @@ def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work
     """Between ``mj_step1`` and ``mj_step2`` of the step from ``t`` (s) over ``dt`` (s): tyre
     forces, then the drivers (bundles: :class:`MjArrays`, :class:`Tyres`, :class:`Fleet`,
     :class:`Work`)."""
+    tc.update_pressure(tyres.op_wheels, tyres.pressure_programme, tyres.pressure_programme_n, t)
     tyre_forces(
         mj.qpos,
         mj.qvel,
@@ -533,6 +553,8 @@ def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work
         dt,
         work.tyre_out,
         work.wheel_out,
+        tyres.op_entries,
+        tyres.op_wheels,
     )
     drivers(t, dt, mj.qpos, mj.qvel, mj.xmat, mj.ctrl, fleet, work.wheel_out, work.commands)
 

@@ -397,6 +397,13 @@ class RunMeasures:
             out["iso2631"] = iso
             out["iso2631_floor"] = floor
         out["wheel_loads"] = self.wheel_loads()
+        # Inflation pressures at the start (bar) and the time (s, over the whole run, not only
+        # the analysis window) each wheel's load spent outside its tyre tables' load range:
+        # there the tabulated parameters are extrapolated (clamped). A lifted wheel counts.
+        out["initial_pressure_bar"] = {
+            w: sim.setups[i].initial_pressure(j) / 1e5 for j, w in enumerate(WHEELS)
+        }
+        out["outside_table_load_range_s"] = sim.outside_table_time(i)
         return out
 
 

@@ -12,6 +12,12 @@ states in ``userdata`` are not part of its state vector. Here the whole coupled 
 :meth:`Simulation.step` (``mj_step1``, tyre forces, drivers, ``mj_step2``), is differentiated by
 central finite differences over the MuJoCo state plus the tyre and driver states.
 
+Operating conditions: the straight run is at the setup's initial inflation pressures, and the
+tyres' tabulated parameters (:mod:`hohenheim.conditions`) are interpolated inside the
+differentiated step on each perturbed wheel load, so the load dependence is part of the
+linearisation: a ``c_z`` rising with the load, say, gives the tangent rate
+``c_z^2/(c_z - F dc_z/dF)`` about the static load, not the secant ``c_z``.
+
 Coordinates (named, :func:`coordinate_layout`; every use indexes them by name), chosen so that
 the neutral motions of a straight run on level ground (x, lateral position y, yaw; the wheel
 spin angles without runout) drop out exactly: chassis height ``z`` and ``roll``, ``pitch``
@@ -233,7 +239,7 @@ def coordinate_layout(sim: Simulation) -> Layout:
     """The named coordinates of tractor 0 of ``sim``, their shape groups and scales."""
     half_base = 0.5 * sim.wheelbase()
     half_track = 0.5 * sim.track()
-    radii = [t.geometry.rolling_radius for t in sim.setups[0].tyres]
+    radii = [sim.static_parameter("geometry.rolling_radius", 0, j) for j in range(4)]
     kinds = {
         "half_track": half_track,
         "radius_front": radii[0],
@@ -336,7 +342,8 @@ def _write(sim: Simulation, layout: Layout, z: np.ndarray) -> None:
 
 # --------------------------------------------------------------------- set-up and settling
 def straight_run(setup: TractorSetup, speed: float) -> TractorSetup:
-    """``setup`` holding ``speed`` (m/s) straight ahead, without runout, steering or brakes."""
+    """``setup`` holding ``speed`` (m/s) straight ahead, without runout, steering or brakes,
+    at its initial inflation pressures held constant (a pressure programme is dropped)."""
     tyres = tuple(
         t.with_values(**{"geometry.runout_amplitude": 0.0, "geometry.runout_phase": 0.0})
         for t in setup.tyres
@@ -349,8 +356,15 @@ def straight_run(setup: TractorSetup, speed: float) -> TractorSetup:
         brake_torque=0.0,
         parking_brake=False,
     )
+    pressure = tuple(((0.0, setup.initial_pressure(j)),) for j in range(4))
     return replace(
-        setup, tyres=tyres, driver=driver, initial_speed=speed, initial_x=0.0, initial_yaw=0.0
+        setup,
+        tyres=tyres,
+        driver=driver,
+        initial_speed=speed,
+        initial_x=0.0,
+        initial_yaw=0.0,
+        pressure=pressure,
     )  # type: ignore[arg-type]
 
 
@@ -441,8 +455,11 @@ def linearise(
         B[axle] = (cols[0] - cols[1]) / (2.0 * eps)
     mujoco.mj_setState(m, d, nominal_state, spec)
     mujoco.mj_forward(m, d)
-    tyres = sim.setups[0].tyres
-    radii = {"front": tyres[0].geometry.rolling_radius, "rear": tyres[2].geometry.rolling_radius}
+    # r_dyn at the static operating point (interpolated where the tyre tabulates it).
+    radii = {
+        "front": sim.static_parameter("geometry.rolling_radius", 0, 0),
+        "rear": sim.static_parameter("geometry.rolling_radius", 0, 2),
+    }
     idx = sim.indices[0]
     com_x = float(d.subtree_com[idx.chassis_body][0])
     front_x = float(d.xpos[idx.body_ids[:2]][:, 0].mean())
