@@ -276,6 +276,7 @@ STEPS: list[Step] = [
         "rear-runout resonance of the tractor configurations",
         tractor_configurations,
     ),
+    Step("pressure", "critical speed over rear tyre pressure (0.8-1.6 bar)", pressure_sweep),
     Step("video", "video of the tractor at the critical speed (runout)", demo_video),
 ]
 
