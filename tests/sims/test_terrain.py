@@ -11,20 +11,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sims.terrain import (
-    ISO8608_GD_N0,
     Terrain,
     TerrainError,
-    bump,
-    combine,
     flat,
     footprint_ground,
     footprint_ground_numpy,
     ground_height_normal,
     heightfield_grid,
-    iso8608,
-    profile_csv,
     with_grade,
 )
+from sims.terrain_builders import ISO8608_GD_N0, bump, combine, iso8608, profile_csv
 
 RNG = np.random.default_rng(12345)
 

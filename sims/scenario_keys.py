@@ -1,0 +1,325 @@
+"""The scenario keys: every section and key a scenario file may hold, with its type, default,
+range, unit and meaning (:data:`SCHEMA`), their checks, and ``--set KEY=VALUE`` parsing.
+
+A scenario's units are those in the key names (``_kmh``, ``_mm``, ``_deg``, ``_s``, ``_m``,
+``_nm``, ``_kw``, ``_percent``, ``_bar``); :mod:`sims.scenario` converts them to SI when it
+builds the simulation. Errors are :class:`~sims.errors.UserError` naming the file (or the
+option), the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import replace
+from typing import Any
+
+from hohenheim.rig import MAX_SPEED_KMH
+from sims.driver import DEFAULT_STEER_RATE_DEG_S, STEER_KINDS, DriverConfig
+from sims.errors import UserError
+from sims.schema import NUMBER, Key, check_value
+from sims.standard_tyres import FRONT_TYRE, REAR_TYRE
+from sims.tractor_config import SCHEMA as TRACTOR_SCHEMA
+
+#: The driver's defaults: the scenario keys default to them (in the keys' units).
+_DRIVER = DriverConfig()
+
+#: Section -> key -> spec ("" is the top level).
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key(str, "scenario", meaning="the scenario's name (output folders)"),
+        "description": Key(str, "", meaning="one line on what it shows"),
+        "duration_s": Key(NUMBER, 20.0, 0.01, 3600.0, meaning="simulated time"),
+        "settle_s": Key(NUMBER, 2.0, 0.0, 600.0, meaning="time before the analysis window"),
+        "speed_kmh": Key(NUMBER, 0.0, -40.0, MAX_SPEED_KMH, meaning="initial and target speed"),
+        "timestep_s": Key(NUMBER, 0.002, 0.0001, 0.01, meaning="physics time step"),
+        "footprint_samples": Key(
+            int, 9, 1, 64, unit="1", meaning="terrain samples along the footprint"
+        ),
+        "record_every": Key(int, 1, 1, 1000, unit="1", meaning="record every n-th step"),
+        "tractor": Key(str, "standard", meaning="shipped tractor name or TOML path", path=True),
+    },
+    "tyres.front": {
+        "file": Key(str, FRONT_TYRE, meaning="shipped tyre name or TOML path", path=True),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
+        "right_phase_offset_deg": Key(
+            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
+        ),
+        "pressure_bar": Key(
+            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
+        ),
+        "pressure_programme_bar": Key(
+            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
+        ),
+    },
+    "tyres.rear": {
+        "file": Key(str, REAR_TYRE, meaning="shipped tyre name or TOML path", path=True),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
+        "right_phase_offset_deg": Key(
+            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
+        ),
+        "pressure_bar": Key(
+            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
+        ),
+        "pressure_programme_bar": Key(
+            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
+        ),
+    },
+    "driver": {
+        "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
+        "four_wheel_drive": Key(
+            bool, _DRIVER.four_wheel_drive, meaning="front axle driven through a rigid driveline"
+        ),
+        "front_lead": Key(
+            NUMBER, _DRIVER.front_lead, -0.1, 0.2, meaning="front axle's overspeed (4WD)"
+        ),
+        "torque_max_nm": Key(
+            NUMBER, _DRIVER.torque_max, 0.0, 2e5, meaning="drive torque limit at the wheels"
+        ),
+        "power_max_kw": Key(
+            NUMBER, _DRIVER.power_max / 1e3, 1.0, 1000.0, meaning="drive power limit"
+        ),
+        "speed_gain": Key(
+            NUMBER,
+            _DRIVER.speed_gain,
+            0.0,
+            1e6,
+            unit="N m/(m/s)",
+            meaning="speed controller, proportional",
+        ),
+        "speed_integral_gain": Key(
+            NUMBER,
+            _DRIVER.speed_integral_gain,
+            0.0,
+            1e6,
+            unit="N m/m",
+            meaning="speed controller, integral",
+        ),
+        "steer": Key(str, _DRIVER.steer, choices=tuple(STEER_KINDS), meaning="steering programme"),
+        "steer_time_s": Key(
+            NUMBER, _DRIVER.steer_time, 0.0, 3600.0, meaning="start of the step, ramp or sine"
+        ),
+        "steer_angle_deg": Key(
+            NUMBER, 0.0, -40.0, 40.0, meaning="step or ramp final angle, sine amplitude"
+        ),
+        "steer_rate_deg_s": Key(
+            NUMBER, DEFAULT_STEER_RATE_DEG_S, 0.0, 1000.0, meaning="ramp steering rate"
+        ),
+        "steer_frequency_hz": Key(
+            NUMBER, _DRIVER.steer_frequency, 0.0, 10.0, meaning="sine frequency"
+        ),
+        "steer_cycles": Key(
+            NUMBER, _DRIVER.steer_cycles, 0.0, 1000.0, unit="1", meaning="sine periods"
+        ),
+        "lane_offset_m": Key(
+            NUMBER, _DRIVER.lane_offset, -20.0, 20.0, meaning="lane change: lateral offset, + left"
+        ),
+        "lane_length_m": Key(
+            NUMBER, _DRIVER.lane_length, 1.0, 1000.0, meaning="lane change: its length"
+        ),
+        "lane_start_m": Key(
+            NUMBER, _DRIVER.lane_start, -1000.0, 10000.0, meaning="lane change: start at this x"
+        ),
+        "preview_s": Key(
+            NUMBER, _DRIVER.preview_time, 0.05, 10.0, meaning="lane change: look-ahead time"
+        ),
+        "brake_time_s": Key(NUMBER, -1.0, -1.0, 3600.0, meaning="brakes applied at; -1: never"),
+        "brake_torque_nm": Key(
+            NUMBER, _DRIVER.brake_torque, 0.0, 2e5, meaning="brake torque, sum over all wheels"
+        ),
+        "brake_ramp_s": Key(
+            NUMBER, _DRIVER.brake_ramp, 0.0, 10.0, meaning="time the brake torque ramps in"
+        ),
+        "brake_front_share": Key(
+            NUMBER, _DRIVER.brake_front_share, 0.0, 1.0, meaning="front axle's share of it"
+        ),
+        "parking_brake": Key(
+            bool, _DRIVER.parking_brake, meaning="parking brake on the rear wheels"
+        ),
+        "parking_torque_nm": Key(
+            NUMBER, _DRIVER.parking_torque, 0.0, 2e5, meaning="parking brake, per rear wheel"
+        ),
+    },
+    "terrain": {
+        "type": Key(
+            str, "flat", choices=("flat", "bump", "iso8608", "profile"), meaning="the ground"
+        ),
+        "grade_percent": Key(
+            NUMBER, 0.0, -100.0, 100.0, meaning="grade, rise over run, + uphill in x"
+        ),
+        "cross_grade_percent": Key(
+            NUMBER, 0.0, -100.0, 100.0, meaning="cross grade, + rising to the left"
+        ),
+        "friction_scale": Key(NUMBER, 1.0, 0.0, 2.0, meaning="scales both friction peaks"),
+        "bump_position_m": Key(NUMBER, 20.0, -1000.0, 10000.0, meaning="bump's leading edge, x"),
+        "bump_height_m": Key(NUMBER, 0.05, -1.0, 1.0, meaning="bump height (< 0: a dip)"),
+        "bump_length_m": Key(NUMBER, 0.5, 0.01, 100.0, meaning="bump length along x"),
+        "bump_shape": Key(str, "cosine", choices=("cosine", "cleat"), meaning="bump profile"),
+        "road_class": Key(str, "C", choices=tuple("ABCDEFGH"), meaning="ISO 8608 roughness class"),
+        "road_length_m": Key(NUMBER, 400.0, 10.0, 20000.0, meaning="ISO 8608 road length"),
+        "road_seed": Key(int, 1, 0, 2**31 - 1, unit="1", meaning="ISO 8608 random seed"),
+        "coherence": Key(NUMBER, 0.0, 0.0, 1.0, meaning="ISO 8608 left/right track coherence"),
+        "road_dx_m": Key(NUMBER, 0.05, 0.005, 1.0, meaning="ISO 8608 grid spacing"),
+        "profile_file": Key(
+            str,
+            "",
+            meaning="profile: CSV distance,left,right in m (relative: to the scenario's folder)",
+            path=True,
+        ),
+    },
+}
+
+
+#: The tractor's parts as sections ``tractor.<part>``: ``--set tractor.implement.mass_kg=1200``
+#: (or a ``[tractor.implement]`` table) overrides the tractor file's value; None keeps it.
+SCHEMA.update(
+    {
+        f"tractor.{part}": {key: replace(spec, default=None) for key, spec in keys.items()}
+        for part, keys in TRACTOR_SCHEMA.items()
+        if part
+    }
+)
+
+
+def _check_speed_profile(where: str, value: list[Any]) -> list[list[float]]:
+    """``[[t_s, v_kmh], ...]``: times in the range of ``duration_s``, increasing; speeds in the
+    range of ``speed_kmh`` (one source of both ranges: :data:`SCHEMA`)."""
+    time, speed = SCHEMA[""]["duration_s"], SCHEMA[""]["speed_kmh"]
+    previous = 0.0
+    points = []
+    for i, point in enumerate(value):
+        if (
+            not isinstance(point, list)
+            or len(point) != 2
+            or not all(isinstance(p, NUMBER) and not isinstance(p, bool) for p in point)
+        ):
+            raise UserError(f"{where}[{i}] = {point!r}: must be [t_s, v_kmh], two numbers")
+        t, v = float(point[0]), float(point[1])
+        if not 0.0 < t <= time.high:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: time {t:g} s out of range; allowed above 0 to "
+                f"{time.high:g} s (the range of duration_s)"
+            )
+        if t <= previous:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: times must increase ({t:g} s after {previous:g} s)"
+            )
+        if not speed.low <= v <= speed.high:
+            raise UserError(
+                f"{where}[{i}] = {point!r}: speed {v:g} km/h out of range; allowed "
+                f"{speed.low:g} to {speed.high:g} km/h (the range of speed_kmh)"
+            )
+        previous = t
+        points.append([t, v])
+    return points
+
+
+#: Keys whose values need more than a type and a range: (section, key) -> checker.
+STRUCTURED_CHECKS = {("driver", "speed_profile_kmh"): _check_speed_profile}
+
+
+def check_key(source: str, section: str, key: str, value: Any) -> Any:
+    where = f"{source}: {section + '.' if section else ''}{key}"
+    value = check_value(SCHEMA[section][key], where, value)
+    if (section, key) in STRUCTURED_CHECKS:
+        return STRUCTURED_CHECKS[section, key](where, value)
+    return value
+
+
+def _subsections(key: str) -> list[str]:
+    """Schema sections below ``key`` (``"tyres"`` -> ``["tyres.front", "tyres.rear"]``)."""
+    return [s for s in SCHEMA if s.startswith(f"{key}.")]
+
+
+def flatten(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {s: {} for s in SCHEMA}
+    for key, value in data.items():
+        if isinstance(value, dict) and key not in SCHEMA and _subsections(key):
+            allowed = ", ".join(f"[{s}]" for s in _subsections(key))
+            for sub, table in value.items():
+                section = f"{key}.{sub}"
+                if not isinstance(table, dict):
+                    raise UserError(
+                        f"{source}: [{key}] has key {sub!r}, but [{key}] holds only the "
+                        f"sections {allowed}"
+                    )
+                if section not in SCHEMA:
+                    raise UserError(f"{source}: unknown section [{section}]; allowed: {allowed}")
+                out[section].update(table)
+            continue
+        if isinstance(value, dict):
+            if key not in SCHEMA:
+                raise UserError(
+                    f"{source}: unknown section [{key}]; allowed: "
+                    + ", ".join(f"[{s}]" for s in SCHEMA if s)
+                )
+            out[key].update(value)
+        else:
+            out[""][key] = value
+    for section, values in out.items():
+        unknown = set(values) - set(SCHEMA[section])
+        if unknown:
+            where = f"[{section}]" if section else "top level"
+            raise UserError(
+                f"{source}: {where}: unknown key(s) {', '.join(sorted(unknown))}; allowed: "
+                + ", ".join(SCHEMA[section])
+            )
+    return out
+
+
+def _dotted(section: str, key: str) -> str:
+    return f"{section}.{key}" if section else key
+
+
+def _unknown_key_message(dotted: str) -> str:
+    """What ``--set DOTTED=...`` should have said: the keys of the section meant, or the close
+    matches among all keys."""
+    section, key = split_key(dotted)
+    if dotted in SCHEMA or _subsections(dotted):  # a section given where a key belongs
+        sections = [dotted] if dotted in SCHEMA else _subsections(dotted)
+        keys = [_dotted(s, k) for s in sections for k in SCHEMA[s]]
+        return f"[{dotted}] is a section, not a key; its keys: {', '.join(keys)}"
+    if section in SCHEMA:
+        keys = [_dotted(section, k) for k in SCHEMA[section]]
+        where = f"[{section}]" if section else "the top level"
+        close = difflib.get_close_matches(dotted, keys, n=3, cutoff=0.6)
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        return f"unknown key{hint}; the keys of {where}: {', '.join(keys)}"
+    all_keys = [_dotted(s, k) for s in SCHEMA for k in SCHEMA[s]]
+    close = difflib.get_close_matches(dotted, all_keys, n=3, cutoff=0.6)
+    hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+    return (
+        f"unknown section [{section}]{hint}; the sections: "
+        + ", ".join(f"[{s}]" for s in SCHEMA if s)
+        + " (and the top-level keys); `tractor-sim keys` lists every key"
+    )
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``"a.b.key=value"`` -> ``(section, key, value)``; the value is read as TOML."""
+    if "=" not in text:
+        raise UserError(f"--set {text!r}: expected KEY=VALUE, e.g. speed_kmh=30")
+    dotted, raw = (part.strip() for part in text.split("=", 1))
+    if not dotted:
+        raise UserError(
+            f"--set {text!r}: no key before '='; expected KEY=VALUE, e.g. speed_kmh=30 "
+            "(`tractor-sim keys` lists every key)"
+        )
+    section, key = split_key(dotted)
+    if section not in SCHEMA or key not in SCHEMA[section]:
+        raise UserError(f"--set {dotted}: {_unknown_key_message(dotted)}")
+    if not raw and SCHEMA[section][key].kind is not str:
+        raise UserError(f"--set {dotted}=: no value after '='")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word: a string
+    return section, key, value
+
+
+def split_key(dotted: str) -> tuple[str, str]:
+    """``"tyres.rear.runout_mm"`` -> ``("tyres.rear", "runout_mm")``; top-level keys: ``""``."""
+    section, _, key = dotted.rpartition(".")
+    return section, key
