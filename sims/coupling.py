@@ -14,8 +14,8 @@ Each step (design brief, section 5):
 :func:`advance` runs this loop for many steps in compiled code, calling ``mj_step1`` and
 ``mj_step2`` through their C addresses (:mod:`sims.mjc`); :class:`sims.simulation.Simulation`
 falls back to stepping from Python with the same functions where that is unavailable. The step
-functions are inlined into the loop (``inline="always"``): it reads the bundles' fields in one
-compiled function, which keeps the named bundles as fast as the positional tuples they replace.
+functions are not inlined into the loop: inlined (``inline="always"``) the step was 3 % faster,
+but the first run's compilation took 75 s instead of 40 s and the test suite's six times as long.
 
 The tyre deflections (``f_x``, ``f_y``, and the last radial deflection, which sizes the
 footprint), the drivers' integrators and the brake torques last commanded live in
@@ -312,12 +312,12 @@ class Work(NamedTuple):
     status: np.ndarray  # [N_STATUS] int64, see ST_*
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tyre_forces(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -452,13 +452,13 @@ def tyre_forces(
         wo[WO_M_ROLL] = roll_moment
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _yaw_of(qpos: np.ndarray, adr: int) -> float:
     qw, qx, qy, qz = qpos[adr + 3], qpos[adr + 4], qpos[adr + 5], qpos[adr + 6]
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _forward_speed(qvel: np.ndarray, xmat: np.ndarray, chassis: int, dof: int) -> float:
     return (
         qvel[dof] * xmat[chassis, 0]
@@ -467,7 +467,7 @@ def _forward_speed(qvel: np.ndarray, xmat: np.ndarray, chassis: int, dof: int) -
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def drivers(
     t: float,
     dt: float,
@@ -516,7 +516,7 @@ def drivers(
             fleet.driver_state[i, DS_BRAKE + k] = cmd[drv.CMD_BRAKE + k]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def restore_brakes(
     frictionloss: np.ndarray, driver_state: np.ndarray, tractor_layout: np.ndarray
 ) -> None:
@@ -527,7 +527,7 @@ def restore_brakes(
             frictionloss[tractor_layout[i, TL_SPIN_DOF + k]] = driver_state[i, DS_BRAKE + k]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work: Work) -> None:
     """Between ``mj_step1`` and ``mj_step2`` of the step from ``t`` (s) over ``dt`` (s): tyre
     forces, then the drivers (bundles: :class:`MjArrays`, :class:`Tyres`, :class:`Fleet`,
@@ -559,14 +559,14 @@ def pre_step(t: float, dt: float, mj: MjArrays, tyres: Tyres, fleet: Fleet, work
     drivers(t, dt, mj.qpos, mj.qvel, mj.xmat, mj.ctrl, fleet, work.wheel_out, work.commands)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _upright(qpos: np.ndarray, adr: int) -> float:
     """z component of the chassis' up axis, from the free joint's quaternion (w, x, y, z)."""
     qx, qy = qpos[adr + 4], qpos[adr + 5]
     return 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def check(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -649,7 +649,7 @@ def _find_failure(
     return -1, -1, -1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def new_warning(warning_number: np.ndarray, warnings_seen: np.ndarray) -> int:
     """The first MuJoCo warning (index into :data:`MUJOCO_WARNINGS`) whose counter grew past
     ``warnings_seen``, or -1 (the check of dm_control's ``check_invalid_state``)."""
@@ -721,7 +721,7 @@ def record_row(
                 r[N_BASE + j * nq + q] = wheel_out[first + j, wheel_columns[q]]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def post_step(
     t: float,
     gravity: float,
