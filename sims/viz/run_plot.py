@@ -4,7 +4,8 @@ Titles say what ran (:func:`run_title`: speed, duration, terrain, the ``--set`` 
 the scenario file's fixed description. A signal that varies less than its axis's least span
 (:data:`LEAST_SPAN`, e.g. the rounding noise of a lateral force in a straight run) is drawn
 on an axis of that span, flat, instead of being blown up to fill the panel. Left wheels are
-drawn solid, right wheels dashed, so that a pair with equal forces still shows both colours;
+drawn solid, right wheels dashed; a left and right pair with equal forces is one trace named for
+both (``fl = fr``), so no colour hides behind another;
 legends sit outside the traces.
 
 A long run is drawn as an envelope: the minimum and maximum of each signal per pixel column
@@ -251,16 +252,35 @@ def tyre_figure(columns: dict[str, np.ndarray] | Series, title: str) -> plt.Figu
     )
     for axis, (quantity, label, name) in zip(ax, panels, strict=True):
         series = [v for w in WHEELS for v in series_of.values(f"{quantity}_{w}", 1e-3)]
-        for w in WHEELS:
-            style = {"color": COLOURS[w], "ls": LINE_STYLES[w], "label": w, "lw": 0.9}
-            series_of.draw(axis, f"{quantity}_{w}", 1e-3, **style)
+        for left, right in AXLE_PAIRS:
+            names = (f"{quantity}_{left}", f"{quantity}_{right}")
+            if _equal(series_of, *names):  # one trace, named for both (else one hides one)
+                style = {"color": COLOURS[left], "label": f"{left} = {right}", "lw": 0.9}
+                series_of.draw(axis, names[0], 1e-3, **style)
+                continue
+            for w, column in zip((left, right), names, strict=True):
+                style = {"color": COLOURS[w], "ls": LINE_STYLES[w], "label": w, "lw": 0.9}
+                series_of.draw(axis, column, 1e-3, **style)
         axis.set(ylabel=label, title=name)
         floor_span(axis, series, LEAST_SPAN["kN"])
+        _legend_outside(axis)
     ax[2].set(xlabel="t [s]")
-    handles, labels = ax[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside right upper", title="wheel")
     fig.suptitle(title)
     return fig
+
+
+#: The wheels of each axle, left first.
+AXLE_PAIRS = (("fl", "fr"), ("rl", "rr"))
+#: Left and right traces closer than this (N) everywhere are drawn as one.
+EQUAL_FORCE_N = 1.0
+
+
+def _equal(series: Series, left: str, right: str) -> bool:
+    """Whether two force signals agree to :data:`EQUAL_FORCE_N` at every drawn point."""
+    return all(
+        np.max(np.abs(a - b), initial=0.0) < EQUAL_FORCE_N
+        for a, b in zip(series.values(left), series.values(right), strict=True)
+    )
 
 
 def plot_run(

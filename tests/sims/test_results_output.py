@@ -85,7 +85,7 @@ def _boxes_overlap(a, b) -> bool:
     return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
 
 
-def test_tyre_plot_floors_noise_keeps_the_legend_off_the_traces_and_shows_every_wheel() -> None:
+def test_tyre_plot_floors_noise_keeps_the_legends_off_the_traces_and_hides_no_wheel() -> None:
     import matplotlib.pyplot as plt
 
     from sims.viz.run_plot import LEAST_SPAN, tyre_figure
@@ -98,14 +98,20 @@ def test_tyre_plot_floors_noise_keeps_the_legend_off_the_traces_and_shows_every_
         low, high = axes[2].get_ylim()  # lateral forces: noise of 1e-14 kN
         assert high - low >= LEAST_SPAN["kN"]
         assert axes[0].get_ylim()[1] - axes[0].get_ylim()[0] > 4.0  # a real signal autoscales
-        (legend,) = fig.legends
-        box = legend.get_window_extent(renderer)
-        assert not any(_boxes_overlap(box, ax.get_window_extent(renderer)) for ax in axes)
-        lines = {line.get_label(): line for line in axes[0].get_lines()}
-        # Left and right lie on top of each other: the right wheels dashed, so both show.
-        assert lines["fl"].get_linestyle() != lines["fr"].get_linestyle()
-        assert lines["rl"].get_linestyle() != lines["rr"].get_linestyle()
-        assert len({line.get_color() for line in lines.values()}) == 4
+        for legend in (ax.get_legend() for ax in axes):
+            box = legend.get_window_extent(renderer)
+            assert not any(_boxes_overlap(box, ax.get_window_extent(renderer)) for ax in axes)
+        # Left and right equal: one trace per axle, named for both wheels (no colour hidden).
+        assert [line.get_label() for line in axes[0].get_lines()] == ["fl = fr", "rl = rr"]
+    finally:
+        plt.close(fig)
+    columns = _columns()
+    columns["Fz_fr"] = columns["Fz_fr"] + 500.0  # a difference left to right: four traces
+    fig = tyre_figure(columns, "test")
+    try:
+        lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
+        assert set(lines) == {"fl", "fr", "rl = rr"}
+        assert lines["fl"].get_color() != lines["fr"].get_color()
     finally:
         plt.close(fig)
 
