@@ -163,12 +163,17 @@ def _check_combinations(scenario: Any, varies: list[tuple[str, list[Any]]]) -> N
         combination.driver()
 
 
+def _label(values: dict[str, Any]) -> str:
+    """A combination's varied values as ``key=value, ...`` ("all" without any)."""
+    return ", ".join(f"{k}={v}" for k, v in values.items()) or "all"
+
+
 def _console_peaks(peaks: list[dict[str, Any]]) -> list[str]:
     """For every combination, each :data:`CONSOLE_MEASURES`' critical speed or the reason
     there is none."""
     lines = []
     for entry in peaks:
-        label = ", ".join(f"{k}={v}" for k, v in entry["values"].items()) or "all"
+        label = _label(entry["values"])
         for measure in CONSOLE_MEASURES:
             if measure in entry["peaks"]:
                 p = entry["peaks"][measure]
@@ -232,6 +237,16 @@ def run(args: argparse.Namespace) -> int:
     peaks = critical_speeds(result)
     modal_speed_kmh = all_speeds[len(all_speeds) // 2]
     predicted = None if args.no_modes else modal_predictions(scenario, modal_speed_kmh / 3.6)
+    linearised = predicted is not None
+    # A varied tractor has modes of its own: predict them per combination (summary, console);
+    # the plot then draws no lines of the base tractor's modes, which would mislead.
+    if predicted and any(key.split(".", 1)[0] == "tractor" for key in result.varied):
+        for entry in peaks:
+            combination = scenario.with_overrides(entry["values"])
+            entry["predicted_critical_speeds_kmh"] = modal_predictions(
+                combination, modal_speed_kmh / 3.6
+            )
+        predicted = None
     failed = [r for r in result.results.values() if r.get("status") != "ok"]
     summary: dict[str, Any] = {
         "scenario": scenario.name,
@@ -240,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
         "failed_points": [{"key": r["key"], "error": r.get("error", "")} for r in failed],
         "varied": result.varied,
         "predicted_critical_speeds_kmh": predicted,
-        "predicted_at_speed_kmh": modal_speed_kmh if predicted else None,
+        "predicted_at_speed_kmh": modal_speed_kmh if linearised else None,
     }
     if len(peaks) == 1:
         summary["critical_speed_kmh"] = {
@@ -258,9 +273,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"sweep {scenario.name}: {len(points)} points ({len(failed)} failed) -> {out}")
     for line in _console_peaks(peaks):
         print(line)
-    if predicted:
-        print(f"  modal prediction, linearised at {modal_speed_kmh:g} km/h (mid-sweep):")
-        for axle, modes in predicted.items():
+    per_combination = [e for e in peaks if e.get("predicted_critical_speeds_kmh")]
+    for entry in [None] if predicted else per_combination:
+        label = "" if entry is None else " [" + _label(entry["values"]) + "]"
+        modes_by_axle = predicted if entry is None else entry["predicted_critical_speeds_kmh"]
+        print(f"  modal prediction{label}, linearised at {modal_speed_kmh:g} km/h (mid-sweep):")
+        for axle, modes in modes_by_axle.items():
             text = ", ".join(f"{name} {v:.1f} km/h" for name, v in modes.items())
             print(f"    runout on the {axle} tyres: {text}")
     print(f"  wrote {out / 'sweep.csv'}, {out / 'summary.json'}, {plot}")

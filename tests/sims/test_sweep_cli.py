@@ -85,3 +85,26 @@ def test_bad_input_exits_2_without_traceback(
     assert result.returncode == 2
     assert words in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_varied_tractor_gets_its_own_modal_prediction(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """With --vary tractor=..., each configuration is linearised on its own: the plough's
+    rear-runout bounce speed lies well below the standard tractor's, and no base-tractor
+    prediction is reported for all (it would belong to one combination only)."""
+    out = tmp_path / "configs"
+    argv = ["sweep", "runout", "--speeds-kmh", "30:40:5", "--out", str(out), "--jobs", "1"]
+    argv += ["--vary", "tractor=standard,plough", "--settle-s", "1", "--window-s", "1.5"]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["predicted_critical_speeds_kmh"] is None
+    assert summary["predicted_at_speed_kmh"] == 35.0
+    by_tractor = {
+        c["values"]["tractor"]: c["predicted_critical_speeds_kmh"]["rear"]["bounce"]
+        for c in summary["combinations"]
+    }
+    assert by_tractor["plough"] < 0.8 * by_tractor["standard"]
+    printed = capsys.readouterr().out
+    assert "modal prediction [tractor=standard]" in printed
+    assert "modal prediction [tractor=plough]" in printed
