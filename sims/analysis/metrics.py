@@ -132,13 +132,6 @@ class Travel:
         }
 
 
-def rms_about_mean(values: np.ndarray) -> float:
-    """R.m.s. of ``values`` about their mean; NaN for no values."""
-    if not len(values):
-        return math.nan
-    return float(np.sqrt(np.mean((values - values.mean()) ** 2)))
-
-
 def sample_interval(t: np.ndarray, default: float) -> float:
     """The recording's sample interval (s): the median step of ``t``, else ``default``."""
     return float(np.median(np.diff(t))) if len(t) > 1 else default
