@@ -307,13 +307,14 @@ def plot_run(
         paths.append(out_dir / name)
     columns = seat_columns or {}
     if seat is not None and "floor_az" in columns:
+        from sims.analysis.metrics import sample_interval
         from sims.analysis.seat import run_transmissibility
         from sims.viz.configuration_plot import plot_seat_transmissibility
 
         t = columns["t"]
         window = t >= settle
         if window.sum() > 16:
-            dt = float(np.median(np.diff(t)))
+            dt = sample_interval(t, float("nan"))
             run = run_transmissibility(columns["floor_az"][window], columns["seat_az"][window], dt)
             path = out_dir / "seat_transmissibility.png"
             paths.append(plot_seat_transmissibility(seat, path, run=run))
