@@ -164,42 +164,25 @@ def weighting_sos(kind: str, dt: float) -> np.ndarray:
     return np.array([_bilinear_biquad(section, dt) for section in sections])
 
 
-def _sosfilt_python(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+def _sosfilt_state_python(sos: np.ndarray, x: np.ndarray, state: np.ndarray) -> np.ndarray:
+    """The cascade over ``x`` from ``state[section, 2]`` (updated in place)."""
     y = x.copy()
-    for row in sos:
+    for j, row in enumerate(sos):
         b0, b1, b2, _, a1, a2 = (float(c) for c in row)
-        z1 = z2 = 0.0
+        z1, z2 = float(state[j, 0]), float(state[j, 1])
         values = y.tolist()
         for i, xi in enumerate(values):
             yi = b0 * xi + z1
             z1 = b1 * xi - a1 * yi + z2
             z2 = b2 * xi - a2 * yi
             values[i] = yi
+        state[j] = z1, z2
         y = np.asarray(values)
     return y
 
 
-if njit is not None:
-
-    @njit(cache=True)
-    def _sosfilt_numba(sos: np.ndarray, x: np.ndarray) -> np.ndarray:  # pragma: no cover
-        y = x.copy()
-        for j in range(sos.shape[0]):
-            b0, b1, b2 = sos[j, 0], sos[j, 1], sos[j, 2]
-            a1, a2 = sos[j, 4], sos[j, 5]
-            z1 = 0.0
-            z2 = 0.0
-            for i in range(y.shape[0]):
-                xi = y[i]
-                yi = b0 * xi + z1
-                z1 = b1 * xi - a1 * yi + z2
-                z2 = b2 * xi - a2 * yi
-                y[i] = yi
-        return y
-
-    _sosfilt = _sosfilt_numba
-else:  # pragma: no cover
-    _sosfilt = _sosfilt_python
+def _sosfilt_python(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return _sosfilt_state_python(sos, x, np.zeros((sos.shape[0], 2)))
 
 
 if njit is not None:
@@ -223,22 +206,14 @@ if njit is not None:
             state[j, 1] = z2
         return y
 
-else:  # pragma: no cover
+    @njit(cache=True)
+    def _sosfilt_numba(sos: np.ndarray, x: np.ndarray) -> np.ndarray:  # pragma: no cover
+        return _sosfilt_state(sos, x, np.zeros((sos.shape[0], 2)))
 
-    def _sosfilt_state(sos: np.ndarray, x: np.ndarray, state: np.ndarray) -> np.ndarray:
-        y = x.copy()
-        for j, row in enumerate(sos):
-            b0, b1, b2, _, a1, a2 = (float(c) for c in row)
-            z1, z2 = float(state[j, 0]), float(state[j, 1])
-            values = y.tolist()
-            for i, xi in enumerate(values):
-                yi = b0 * xi + z1
-                z1 = b1 * xi - a1 * yi + z2
-                z2 = b2 * xi - a2 * yi
-                values[i] = yi
-            state[j] = z1, z2
-            y = np.asarray(values)
-        return y
+    _sosfilt = _sosfilt_numba
+else:  # pragma: no cover
+    _sosfilt_state = _sosfilt_state_python
+    _sosfilt = _sosfilt_python
 
 
 class WeightingFilter:
