@@ -24,6 +24,25 @@ from sims.tractor_config import SCHEMA as TRACTOR_SCHEMA
 #: The driver's defaults: the scenario keys default to them (in the keys' units).
 _DRIVER = DriverConfig()
 
+
+def _tyre_keys(default_file: str) -> dict[str, Key]:
+    """The keys of a ``tyres.front`` or ``tyres.rear`` section (``default_file``: its tyre)."""
+    return {
+        "file": Key(str, default_file, meaning="shipped tyre name or TOML path", path=True),
+        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
+        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
+        "right_phase_offset_deg": Key(
+            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
+        ),
+        "pressure_bar": Key(
+            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
+        ),
+        "pressure_programme_bar": Key(
+            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
+        ),
+    }
+
+
 #: Section -> key -> spec ("" is the top level).
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
@@ -39,34 +58,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "record_every": Key(int, 1, 1, 1000, unit="1", meaning="record every n-th step"),
         "tractor": Key(str, "standard", meaning="shipped tractor name or TOML path", path=True),
     },
-    "tyres.front": {
-        "file": Key(str, FRONT_TYRE, meaning="shipped tyre name or TOML path", path=True),
-        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
-        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
-        "right_phase_offset_deg": Key(
-            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
-        ),
-        "pressure_bar": Key(
-            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
-        ),
-        "pressure_programme_bar": Key(
-            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
-        ),
-    },
-    "tyres.rear": {
-        "file": Key(str, REAR_TYRE, meaning="shipped tyre name or TOML path", path=True),
-        "runout_mm": Key(NUMBER, 0.0, 0.0, 20.0, meaning="radial runout amplitude"),
-        "runout_phase_deg": Key(NUMBER, 0.0, -360.0, 360.0, meaning="left wheel's runout phase"),
-        "right_phase_offset_deg": Key(
-            NUMBER, 0.0, -360.0, 360.0, meaning="right wheel's phase minus the left's"
-        ),
-        "pressure_bar": Key(
-            NUMBER, None, 0.1, 10.0, meaning="inflation pressure; absent: the file's nominal"
-        ),
-        "pressure_programme_bar": Key(
-            list, [], meaning="[[t_s, bar], ...] after the start (a tyre inflation system)"
-        ),
-    },
+    "tyres.front": _tyre_keys(FRONT_TYRE),
+    "tyres.rear": _tyre_keys(REAR_TYRE),
     "driver": {
         "speed_profile_kmh": Key(list, [], meaning="[[t_s, v_kmh], ...] after the start"),
         "four_wheel_drive": Key(
