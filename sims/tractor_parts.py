@@ -155,6 +155,23 @@ def _implement(spec: mujoco.MjSpec, config: TractorConfig) -> None:
         act.set_to_velocity(kv=hitch.ride_control_gain)  # ctrl stays 0: torque = -kv * rate
 
 
+def _vertical_slide(
+    body: mujoco.MjsBody, name: str, stiffness: float, damping: float, travel: float
+) -> None:
+    """A vertical spring-damper slide ``name`` on ``body`` (N/m, N s/m), limited to +-``travel``
+    (m) by a stiff stop."""
+    body.add_joint(
+        name=name,
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[0.0, 0.0, 1.0],
+        stiffness=stiffness,
+        damping=damping,
+        range=[-travel, travel],
+        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        solref_limit=list(STOP_SOLREF),
+    )
+
+
 def _front_suspension(spec: mujoco.MjSpec, config: TractorConfig) -> None:
     """A vertical slide of the front axle before its roll hinge (the hinge is re-added after
     the slide, with its attributes, so the axle rolls about the sprung pivot)."""
@@ -171,16 +188,7 @@ def _front_suspension(spec: mujoco.MjSpec, config: TractorConfig) -> None:
         "solimp_limit": list(roll.solimp_limit),
     }
     spec.delete(roll)
-    axle.add_joint(
-        name="front_suspension",
-        type=mujoco.mjtJoint.mjJNT_SLIDE,
-        axis=[0.0, 0.0, 1.0],
-        stiffness=fs.stiffness,
-        damping=fs.damping,
-        range=[-fs.travel, fs.travel],
-        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        solref_limit=list(STOP_SOLREF),
-    )
+    _vertical_slide(axle, "front_suspension", fs.stiffness, fs.damping, fs.travel)
     axle.add_joint(name="front_axle_roll", **kept)
 
 
@@ -195,16 +203,7 @@ def add_seat(parent: mujoco.MjsBody, config: TractorConfig, mount: tuple = SEAT_
     body.ipos = [0.0, 0.0, SEAT_COM_HEIGHT]
     # Driver and seat as a 0.5 x 0.5 x 0.9 m block (assumed); only the slide moves it.
     body.inertia = _box_inertia(seat.mass, (0.5, 0.5, 0.9))
-    body.add_joint(
-        name="seat_travel",
-        type=mujoco.mjtJoint.mjJNT_SLIDE,
-        axis=[0.0, 0.0, 1.0],
-        stiffness=seat.stiffness,
-        damping=seat.damping,
-        range=[-seat.travel, seat.travel],
-        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        solref_limit=list(STOP_SOLREF),
-    )
+    _vertical_slide(body, "seat_travel", seat.stiffness, seat.damping, seat.travel)
     body.add_site(name="seat", pos=[0.0, 0.0, CUSHION_HEIGHT], group=4, size=[0.03, 0.03, 0.03])
     parent.add_site(name="seat_floor", pos=list(mount), group=4, size=[0.03, 0.03, 0.03])
     return body
