@@ -690,7 +690,7 @@ def record_row(
         r[C_Z] = qpos[adr + 2]
         r[C_ROLL] = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
         r[C_PITCH] = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
-        r[C_YAW] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        r[C_YAW] = _yaw_of(qpos, adr)
         r[C_SPEED] = _forward_speed(qvel, xmat, chassis, dof)
         # Free-joint angular velocity is in the body frame; yaw rate is its world z part.
         r[C_YAW_RATE] = xmat[chassis, 6] * qvel[dof + 3] + xmat[chassis, 7] * qvel[dof + 4]
