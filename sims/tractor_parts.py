@@ -192,7 +192,9 @@ def _front_suspension(spec: mujoco.MjSpec, config: TractorConfig) -> None:
     axle.add_joint(name="front_axle_roll", **kept)
 
 
-def add_seat(parent: mujoco.MjsBody, config: TractorConfig, mount: tuple = SEAT_MOUNT) -> None:
+def add_seat(
+    parent: mujoco.MjsBody, config: TractorConfig, mount: tuple = SEAT_MOUNT
+) -> mujoco.MjsBody:
     """The suspended seat on ``parent`` at ``mount`` (m): body ``seat_suspension`` on the slide
     ``seat_travel`` with the site ``seat`` on the cushion, and the site ``seat_floor`` on the
     parent under it. Sensors are added by the caller (:func:`_seat`, or a test rig)."""
