@@ -158,11 +158,14 @@ class Seat:
 
 #: File key -> dataclass field of each part (the same order as :data:`SCHEMA`).
 _FIELDS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "ballast": (Ballast, tuple(f.name for f in fields(Ballast))),
-    "implement": (Implement, tuple(f.name for f in fields(Implement))),
-    "hitch": (Hitch, tuple(f.name for f in fields(Hitch))),
-    "front_suspension": (FrontSuspension, tuple(f.name for f in fields(FrontSuspension))),
-    "seat": (Seat, tuple(f.name for f in fields(Seat))),
+    key: (part, tuple(f.name for f in fields(part)))
+    for key, part in (
+        ("ballast", Ballast),
+        ("implement", Implement),
+        ("hitch", Hitch),
+        ("front_suspension", FrontSuspension),
+        ("seat", Seat),
+    )
 }
 
 
