@@ -9,6 +9,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from two_dof_oracle import chassis_geometry, frequencies
 
 from hohenheim import load_tyre
 from sims.analysis import modes as md
@@ -31,28 +32,10 @@ def _two_dof(sim: Simulation) -> tuple[float, float, float, float, float, float]
     """The 2-DOF bounce-pitch oracle from the compiled model: mass (kg), pitch inertia of the
     whole vehicle about its COM (kg m^2), COM to front and rear axle a, b (m), and the two
     undamped frequencies (Hz, lower first) for tyre rates k = 2*c_z per axle."""
-    m, d = sim.model, sim.data
-    mujoco.mj_forward(m, d)
-    idx = sim.indices[0]
-    bodies = [b for b in range(m.nbody) if m.body_rootid[b] == idx.chassis_body]
-    mass = float(sum(m.body_mass[b] for b in bodies))
-    com = sum(m.body_mass[b] * d.xipos[b] for b in bodies) / mass
-    inertia = np.zeros((3, 3))
-    for b in bodies:
-        rot = d.ximat[b].reshape(3, 3)
-        r = d.xipos[b] - com
-        inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
-        inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
-    iyy = float(inertia[1, 1])
-    a = float(d.xpos[idx.body_ids[:2], 0].mean() - com[0])  # COM to front axle
-    b = float(com[0] - d.xpos[idx.body_ids[2:], 0].mean())  # COM to rear axle
+    mass, iyy, a, b = chassis_geometry(sim)
     kf = 2.0 * sim.setups[0].tyres[0].stiffness.vertical
     kr = 2.0 * sim.setups[0].tyres[2].stiffness.vertical
-    mass_matrix = np.diag([mass, iyy])
-    stiffness = np.array([[kf + kr, kf * a - kr * b], [kf * a - kr * b, kf * a**2 + kr * b**2]])
-    omega2 = np.linalg.eigvals(np.linalg.solve(mass_matrix, stiffness)).real
-    f1, f2 = np.sort(np.sqrt(omega2)) / (2.0 * math.pi)
-    return mass, iyy, a, b, float(f1), float(f2)
+    return mass, iyy, a, b, *frequencies(mass, iyy, a, b, kf, kr)
 
 
 @pytest.fixture(scope="module")

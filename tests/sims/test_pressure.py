@@ -13,9 +13,8 @@ import sys
 import tomllib
 from pathlib import Path
 
-import mujoco
-import numpy as np
 import pytest
+from two_dof_oracle import chassis_geometry, frequencies
 
 from hohenheim import TyreParams, load_tyre
 from hohenheim.params import params_from_dict
@@ -104,29 +103,13 @@ def test_pressure_programme_moves_the_static_deflection() -> None:
 def _two_dof(sim: Simulation) -> tuple[float, float]:
     """Bounce and pitch frequencies (Hz) of the 2-DOF oracle with each axle's tyre rate the
     tangent rate at its static load and pressure."""
-    m, d = sim.model, sim.data
-    mujoco.mj_forward(m, d)
-    idx = sim.indices[0]
-    bodies = [b for b in range(m.nbody) if m.body_rootid[b] == idx.chassis_body]
-    mass = float(sum(m.body_mass[b] for b in bodies))
-    com = sum(m.body_mass[b] * d.xipos[b] for b in bodies) / mass
-    inertia = np.zeros((3, 3))
-    for b in bodies:
-        rot = d.ximat[b].reshape(3, 3)
-        r = d.xipos[b] - com
-        inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
-        inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
-    a = float(d.xpos[idx.body_ids[:2], 0].mean() - com[0])
-    b = float(com[0] - d.xpos[idx.body_ids[2:], 0].mean())
+    mass, iyy, a, b = chassis_geometry(sim)
     loads = sim.static_wheel_loads()
     setup = sim.setups[0]
     kf, kr = (
         2.0 * tangent_rate(setup.tyres[j], loads[j], setup.initial_pressure(j)) for j in (0, 2)
     )
-    stiffness = np.array([[kf + kr, kf * a - kr * b], [kf * a - kr * b, kf * a**2 + kr * b**2]])
-    omega2 = np.linalg.eigvals(np.linalg.solve(np.diag([mass, inertia[1, 1]]), stiffness)).real
-    f1, f2 = np.sort(np.sqrt(omega2)) / (2.0 * math.pi)
-    return float(f1), float(f2)
+    return frequencies(mass, iyy, a, b, kf, kr)
 
 
 @pytest.fixture(scope="module", params=["shipped", "load-dependent"])
