@@ -308,10 +308,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             start = time.perf_counter()
             step.run(out_root)
             print(f"== {step.name} done in {time.perf_counter() - start:.1f} s")
-    except (ParameterError, UserError) as err:
-        print(f"demo: error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
+    except (ParameterError, UserError, OSError) as err:
         print(f"demo: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
