@@ -181,10 +181,6 @@ def cmd_fit(args: argparse.Namespace) -> int:
             ("--fix", args.fix),
             ("--start", args.start),
             ("--weights", args.weights),
-        ):
-            if given:
-                raise UserError(f"--predict checks a finished tyre file; {option} does not apply")
-        for option, given in (
             ("--table", args.table),
             ("--load-nodes-kn", args.load_nodes_kn),
             ("--pressure-nodes-bar", args.pressure_nodes_bar),
