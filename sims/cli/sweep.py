@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from sims.cli import PROG
 from sims.cli.arguments import add_scenario_arguments
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
@@ -283,10 +284,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"    runout on the {axle} tyres: {text}")
     print(f"  wrote {out / 'sweep.csv'}, {out / 'summary.json'}, {plot}")
     for r in failed[:SHOWN_FAILURES]:
-        print(f"tractor-sim: point {r['key']} failed: {r.get('error', '')}", file=sys.stderr)
+        print(f"{PROG}: point {r['key']} failed: {r.get('error', '')}", file=sys.stderr)
     if len(failed) > SHOWN_FAILURES:
         print(
-            f"tractor-sim: {len(failed) - SHOWN_FAILURES} more point(s) failed "
+            f"{PROG}: {len(failed) - SHOWN_FAILURES} more point(s) failed "
             f"(all in {out / 'summary.json'})",
             file=sys.stderr,
         )
