@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+#: Pascal per bar (files hold Pa; the command line and scenarios speak bar).
+PA_PER_BAR = 1e5
 #: Allowed ranges of the axes: wheel load (N) and inflation pressure (Pa).
 LOAD_RANGE = (0.0, 1e6)
 PRESSURE_RANGE = (1e4, 1e6)

@@ -22,6 +22,7 @@ from typing import Any
 
 from hohenheim import ParameterError, load_tyre
 from hohenheim.datafiles import read_toml, shipped_files
+from hohenheim.operating import PA_PER_BAR
 from sims import terrain as terrain_mod
 from sims import terrain_builders
 from sims.driver import DriverConfig
@@ -250,7 +251,7 @@ class Scenario:
             if given is None and not points:
                 out += [None, None]
                 continue
-            programme = [(0.0, tyre._pressure(None if given is None else given * 1e5))]
+            programme = [(0.0, tyre._pressure(None if given is None else given * PA_PER_BAR))]
             key = f"tyres.{axle}.pressure_bar"
             if given is not None:
                 _check_pressure(self.source, key, given, tyre)
@@ -265,7 +266,7 @@ class Scenario:
                 if point[0] <= programme[-1][0]:
                     raise UserError(f"{self.source}: {key} times must increase (from 0 s)")
                 _check_pressure(self.source, key, point[1], tyre)
-                programme.append((float(point[0]), float(point[1]) * 1e5))
+                programme.append((float(point[0]), float(point[1]) * PA_PER_BAR))
             out += [tuple(programme)] * 2
         return tuple(out)
 
@@ -314,10 +315,10 @@ def _check_pressure(source: str, key: str, bar: float, tyre) -> None:
             f"{source}: {key} = {bar:g} bar: the tyre file {tyre.source} has no tables over "
             "inflation pressure"
         )
-    if not low <= bar * 1e5 <= high:
+    if not low <= bar * PA_PER_BAR <= high:
         raise UserError(
             f"{source}: {key} = {bar:g} bar is outside the tyre's tables; allowed "
-            f"{low / 1e5:g} to {high / 1e5:g} bar ({tyre.source})"
+            f"{low / PA_PER_BAR:g} to {high / PA_PER_BAR:g} bar ({tyre.source})"
         )
 
 

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hohenheim.operating import PA_PER_BAR
 from sims.analysis import comfort
 from sims.vehicle_model import WHEELS
 
@@ -394,7 +395,7 @@ class RunMeasures:
         # the analysis window) each wheel's load spent outside its tyre tables' load range:
         # there the tabulated parameters are extrapolated (clamped). A lifted wheel counts.
         out["initial_pressure_bar"] = {
-            w: sim.setups[i].initial_pressure(j) / 1e5 for j, w in enumerate(WHEELS)
+            w: sim.setups[i].initial_pressure(j) / PA_PER_BAR for j, w in enumerate(WHEELS)
         }
         out["outside_table_load_range_s"] = sim.outside_table_time(i)
         return out

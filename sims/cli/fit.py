@@ -36,6 +36,7 @@ from hohenheim.fit.report import (
     write_json,
 )
 from hohenheim.fit.tyre_file import write_fitted
+from hohenheim.operating import PA_PER_BAR
 from sims.cli.help import Formatter
 from sims.cli.rig import DEFAULT_TYRE, KMH, load_tyre_option
 from sims.errors import UserError
@@ -62,7 +63,6 @@ def _assignment(option: str, text: str, value_required: bool) -> tuple[str, floa
 
 _AT_BAR = re.compile(r"^(?P<path>.+)@(?P<bar>[^@]*?)\s*bar$")
 #: bar -> Pa.
-BAR = 1e5
 
 
 def file_argument(text: str) -> tuple[str, float | None]:
@@ -79,7 +79,7 @@ def file_argument(text: str) -> tuple[str, float | None]:
             f"{text}: {raw!r} is not a pressure; write the file's inflation pressure as "
             "DATA.csv@1.6bar"
         ) from None
-    return match.group("path"), bar * BAR
+    return match.group("path"), bar * PA_PER_BAR
 
 
 def read_files(texts: Sequence[str]) -> list[Measurement]:
@@ -220,7 +220,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
         normalise=args.normalise,
         tables=tables,
         load_nodes=_nodes("--load-nodes-kn", args.load_nodes_kn, 1e3),
-        pressure_nodes=_nodes("--pressure-nodes-bar", args.pressure_nodes_bar, BAR),
+        pressure_nodes=_nodes("--pressure-nodes-bar", args.pressure_nodes_bar, PA_PER_BAR),
     )
     sources = [m.name for m in measurements]
     title = f"fit of {tyre.name} to {', '.join(sources)} ({args.loss})"

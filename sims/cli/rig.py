@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from hohenheim import ParameterError, TyreParams, load_tyre, rig, shipped_tyres
+from hohenheim.operating import PA_PER_BAR
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
 from sims.cli.help import Formatter
 from sims.errors import UserError
@@ -76,8 +77,10 @@ def pressure_option(args: argparse.Namespace, tyre: TyreParams) -> float | None:
             f"--pressure-bar = {args.pressure_bar:g}: the tyre {tyre.source} has no tables over "
             "inflation pressure"
         )
-    check_range("--pressure-bar", args.pressure_bar, low / 1e5, high / 1e5, "bar (the tables)")
-    return args.pressure_bar * 1e5
+    check_range(
+        "--pressure-bar", args.pressure_bar, low / PA_PER_BAR, high / PA_PER_BAR, "bar (the tables)"
+    )
+    return args.pressure_bar * PA_PER_BAR
 
 
 def _common(args: argparse.Namespace) -> tuple[TyreParams, float, float]:
