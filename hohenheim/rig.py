@@ -271,37 +271,20 @@ def step_sizes(t: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _replay_loop(
-    params: np.ndarray, tables: np.ndarray, drive: np.ndarray, dt: np.ndarray, forces: np.ndarray
-) -> None:
-    """Step ``params.shape[0]`` wheels through the inputs ``drive[T, N_INPUTS]`` (the same for
-    every wheel) with steps ``dt[T]`` (s), from relaxed deflections; ``forces[N, T, 2]`` gets
-    F_x, F_y (N) after each step."""
-    n = params.shape[0]
-    inputs = np.zeros((n, k.N_INPUTS))
-    state = np.zeros((n, k.N_STATES))
-    out = np.zeros((n, k.N_OUTPUTS))
-    for i in range(drive.shape[0]):
-        for w in range(n):
-            for c in range(k.N_INPUTS):
-                inputs[w, c] = drive[i, c]
-        k.step_wheels(params, tables, inputs, state, dt[i], out)
-        for w in range(n):
-            forces[w, i, 0] = out[w, k.OUT_FX]
-            forces[w, i, 1] = out[w, k.OUT_FY]
-
-
-@njit(cache=True)
-def _replay_loop_tabulated(
     params: np.ndarray,
     tables: np.ndarray,
-    bank: tuple,
+    bank: tuple | None,
     drive: np.ndarray,
     dt: np.ndarray,
     forces: np.ndarray,
 ) -> None:
-    """:func:`_replay_loop` with each wheel's tabulated parameters interpolated at the input
-    wheel load every step (:func:`hohenheim.conditions.step_wheels`; ``bank`` from
-    :meth:`~hohenheim.conditions.OperatingTables.bundle`, pressures fixed)."""
+    """Step ``params.shape[0]`` wheels through the inputs ``drive[T, N_INPUTS]`` (the same for
+    every wheel) with steps ``dt[T]`` (s), from relaxed deflections; ``forces[N, T, 2]`` gets
+    F_x, F_y (N) after each step. With a ``bank`` (from
+    :meth:`~hohenheim.conditions.OperatingTables.bundle`, pressures fixed) each wheel's
+    tabulated parameters are interpolated at the input wheel load every step
+    (:func:`hohenheim.conditions.step_wheels`); ``None`` compiles the constant-parameter loop
+    (the branch is pruned at compile time)."""
     n = params.shape[0]
     inputs = np.zeros((n, k.N_INPUTS))
     state = np.zeros((n, k.N_STATES))
@@ -310,7 +293,10 @@ def _replay_loop_tabulated(
         for w in range(n):
             for c in range(k.N_INPUTS):
                 inputs[w, c] = drive[i, c]
-        conditions.step_wheels(params, tables, bank, inputs, state, dt[i], out)
+        if bank is None:
+            k.step_wheels(params, tables, inputs, state, dt[i], out)
+        else:
+            conditions.step_wheels(params, tables, bank, inputs, state, dt[i], out)
         for w in range(n):
             forces[w, i, 0] = out[w, k.OUT_FX]
             forces[w, i, 1] = out[w, k.OUT_FY]
@@ -351,10 +337,8 @@ def replay_forces(
     forces = np.zeros((len(tyres), n, 2))
     dt = step_sizes(np.asarray(inputs.t, float))
     operating = _operating(tyres, pressure)
-    if operating is None:
-        _replay_loop(params, tables, drive, dt, forces)
-    else:
-        _replay_loop_tabulated(params, tables, operating.bundle(), drive, dt, forces)
+    bank = None if operating is None else operating.bundle()
+    _replay_loop(params, tables, bank, drive, dt, forces)
     return forces
 
 
