@@ -343,36 +343,9 @@ def replay_forces(
 
 
 @njit(cache=True)
-def _vertical_loop_tabulated(
-    params: np.ndarray,
-    bank: tuple,
-    hub_height: np.ndarray,
-    hub_height_rate: np.ndarray,
-    rotation_angle: np.ndarray,
-    rotation_rate: np.ndarray,
-    loads: np.ndarray,
-) -> None:
-    """:func:`_vertical_loop` with tabulated ``c_z``, ``d_z`` read on the spring load
-    (:func:`hohenheim.conditions.vertical_force`)."""
-    entries, wheels = bank[0], bank[1]
-    for w in range(params.shape[0]):
-        p = params[w].copy()
-        for i in range(rotation_angle.shape[0]):
-            loads[w, i] = conditions.vertical_force(
-                entries,
-                wheels,
-                w,
-                p,
-                hub_height[w, i],
-                hub_height_rate[i],
-                rotation_angle[i],
-                rotation_rate[i],
-            )[0]
-
-
-@njit(cache=True)
 def _vertical_loop(
     params: np.ndarray,
+    bank: tuple | None,
     hub_height: np.ndarray,
     hub_height_rate: np.ndarray,
     rotation_angle: np.ndarray,
@@ -380,12 +353,32 @@ def _vertical_loop(
     loads: np.ndarray,
 ) -> None:
     """Wheel loads ``loads[N, T]`` (N) of N tyres; ``hub_height[N, T]`` (m) and its rate (m/s)
-    per tyre, the rotation angle (rad) and rate (rad/s) shared."""
+    per tyre, the rotation angle (rad) and rate (rad/s) shared. With a ``bank`` tabulated
+    ``c_z``, ``d_z`` are read on the spring load (:func:`hohenheim.conditions.vertical_force`);
+    ``None`` compiles the constant-parameter loop (the branch is pruned at compile time)."""
     for w in range(params.shape[0]):
-        for i in range(rotation_angle.shape[0]):
-            loads[w, i] = k.vertical_force(
-                params[w], hub_height[w, i], hub_height_rate[i], rotation_angle[i], rotation_rate[i]
-            )[0]
+        if bank is None:
+            for i in range(rotation_angle.shape[0]):
+                loads[w, i] = k.vertical_force(
+                    params[w],
+                    hub_height[w, i],
+                    hub_height_rate[i],
+                    rotation_angle[i],
+                    rotation_rate[i],
+                )[0]
+        else:
+            p = params[w].copy()
+            for i in range(rotation_angle.shape[0]):
+                loads[w, i] = conditions.vertical_force(
+                    bank[0],
+                    bank[1],
+                    w,
+                    p,
+                    hub_height[w, i],
+                    hub_height_rate[i],
+                    rotation_angle[i],
+                    rotation_rate[i],
+                )[0]
 
 
 def vertical_loads(
@@ -419,9 +412,6 @@ def vertical_loads(
     angle = np.ascontiguousarray(rotation_angle, dtype=float)
     loads = np.zeros((len(tyres), len(t)))
     operating = _operating(tyres, pressure)
-    if operating is None:
-        _vertical_loop(params, height, rate, angle, np.gradient(angle, t), loads)
-    else:
-        bank = operating.bundle()
-        _vertical_loop_tabulated(params, bank, height, rate, angle, np.gradient(angle, t), loads)
+    bank = None if operating is None else operating.bundle()
+    _vertical_loop(params, bank, height, rate, angle, np.gradient(angle, t), loads)
     return loads
