@@ -279,7 +279,7 @@ def vertical_force(
     e_c, e_d = int(wheels[w, W_CZ]), int(wheels[w, W_DZ])
     if e_c >= 0 or e_d >= 0:
         pressure = wheels[w, W_PRESSURE]
-        deflection, _ = k.radial_deflection(
+        deflection, deflection_rate = k.radial_deflection(
             p, hub_height, hub_height_rate, rotation_angle, rotation_rate
         )
         if e_c >= 0:
@@ -291,6 +291,7 @@ def vertical_force(
         if e_d >= 0:
             _load_row(entries, e_d, pressure)
             p[k.P_DZ] = _along_load(entries, e_d, spring)
+        return k.deflection_load(p, deflection, deflection_rate)  # the deflection once
     return k.vertical_force(p, hub_height, hub_height_rate, rotation_angle, rotation_rate)
 
 

@@ -675,6 +675,15 @@ def vertical_force(
     deflection, deflection_rate = radial_deflection(
         p, hub_height, hub_height_rate, rotation_angle, rotation_rate
     )
+    return deflection_load(p, deflection, deflection_rate)
+
+
+@njit(cache=True, inline="always")
+def deflection_load(
+    p: np.ndarray, deflection: float, deflection_rate: float
+) -> tuple[float, float]:
+    """Wheel load (N) and radial deflection (m) from the radial deflection (m) and its rate
+    (m/s): ``max(0, c_z*dz + d_z*d(dz)/dt)``, zero off the ground."""
     if deflection <= 0.0:
         return 0.0, 0.0
     load = p[P_CZ] * deflection + p[P_DZ] * deflection_rate
@@ -682,6 +691,7 @@ def vertical_force(
 
 
 _COMPILED = (
+    "deflection_load",
     "spring_force",
     "spring_deflection",
     "steady_slip",
