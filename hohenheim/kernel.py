@@ -5,7 +5,9 @@ functions run uncompiled through :func:`plain_python` for the benchmark. The sma
 inlined (``inline="always"``) into the functions compiled once and shared by every caller:
 :func:`wheel_step` (with the default form, the friction ellipse, inside it) and the two other
 combined-slip forms; the rig's loops and the coupled step call those instead of compiling their
-own copies (``sims.coupling`` says what it saved).
+own copies (``sims.coupling`` says what it saved). The functions called plainly are compiled
+without numba's reference counting (``_nrt=False``): they allocate nothing, and the atomic
+reference counts of the row views they take and pass were 12 % of the coupled step.
 Array layouts are given by the column constants below; :mod:`hohenheim.model` packs them from
 :class:`~hohenheim.params.TyreParams`.
 Parameters tabulated over wheel load and inflation pressure are written into the parameter
@@ -225,7 +227,7 @@ def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float
     return c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _independent_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -395,7 +397,7 @@ def _sign(value: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _paper_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -552,7 +554,7 @@ def _implicit_correction(
     return rhs_x / max(m_xx, 1.0), rhs_y / max(m_yy, 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def wheel_step(
     p: np.ndarray,
     table: np.ndarray,

@@ -271,7 +271,7 @@ def tabulated(wheels: np.ndarray, w: int) -> bool:
     return wheels[w, W_STOP] > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def vertical_force(
     entries: np.ndarray,
     wheels: np.ndarray,
@@ -307,7 +307,7 @@ def vertical_force(
     return k.deflection_load(p, deflection, deflection_rate)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def at_load(
     entries: np.ndarray, wheels: np.ndarray, w: int, p: np.ndarray, load: float, dt: float
 ) -> None:
@@ -331,7 +331,7 @@ def at_load(
         wheels[w, W_OUTSIDE] += dt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def update_pressure(
     wheels: np.ndarray, programme: np.ndarray, programme_n: np.ndarray, t: float
 ) -> None:
@@ -352,7 +352,7 @@ def update_pressure(
             wheels[w, W_PRESSURE] = points[i, 1] + frac * (points[i + 1, 1] - points[i, 1])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step_wheels(
     params: np.ndarray,
     tables: np.ndarray,

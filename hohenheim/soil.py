@@ -240,7 +240,7 @@ def soil_row(soil: SoilParams | None, tyre: TyreParams) -> np.ndarray:
 # Compiled scalar functions (SI units).
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def mobility_number(
     cone_index: float,
     width: float,
@@ -261,25 +261,25 @@ def mobility_number(
     return max(bn, BN_MIN)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def traction_peak(bn: float) -> float:
     """Brixius' traction peak ``0.88 (1 - e^(-0.1 Bn))``: ``mu_x`` on soil."""
     return BRIXIUS_PEAK * (1.0 - math.exp(-BRIXIUS_PEAK_DECAY * bn))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def soil_resistance_ratio(bn: float, slip: float) -> float:
     """Brixius' soil part of the motion resistance ratio, ``1/Bn + 0.5 s/sqrt(Bn)``."""
     return 1.0 / bn + BRIXIUS_SLIP_SINKAGE * slip / math.sqrt(bn)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pressure_modulus(k_c: float, k_phi: float, width: float) -> float:
     """Bekker's ``k_c/b + k_phi`` (N/m^(n+2)) for the contact width ``b`` (m)."""
     return k_c / width + k_phi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rigid_sinkage(
     load: float, n: float, k_c: float, k_phi: float, width: float, diameter: float
 ) -> float:
@@ -290,7 +290,7 @@ def rigid_sinkage(
     return base ** (2.0 / (2.0 * n + 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def carcass_pressure(
     load: float, deflection: float, inflation: float, width: float, diameter: float
 ) -> float:
@@ -303,7 +303,7 @@ def carcass_pressure(
     return max(load / (width * chord) - inflation, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def tyre_sinkage(
     load: float,
     ground_pressure: float,
@@ -324,7 +324,7 @@ def tyre_sinkage(
     return rigid, critical
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def compaction_resistance(z: float, n: float, k_c: float, k_phi: float, width: float) -> float:
     """Bekker's compaction resistance (N): ``b (k_c/b + k_phi) z^(n+1)/(n+1)``."""
     if z <= 0.0:
@@ -332,7 +332,7 @@ def compaction_resistance(z: float, n: float, k_c: float, k_phi: float, width: f
     return width * pressure_modulus(k_c, k_phi, width) * z ** (n + 1.0) / (n + 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rebound(compaction: float, n: float, modulus: float, reload_modulus: float) -> float:
     """Rebound (m) of soil compacted to ``compaction`` (m) along the unloading line of slope
     ``k_u = A_u z_c`` (Wong, ch. 2), at most the compaction itself."""
@@ -342,7 +342,7 @@ def rebound(compaction: float, n: float, modulus: float, reload_modulus: float) 
     return min(pressure / (reload_modulus * compaction), compaction)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def multi_pass(
     virgin_sinkage: float,
     pressure: float,
@@ -375,7 +375,7 @@ def multi_pass(
     return virgin_sinkage - bottom, virgin_sinkage, resistance, virgin_sinkage
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def travel_slip(v_x: float, omega: float, rolling_radius: float) -> float:
     """Slip as the kernel defines it, ``(r omega - v_x)/max(|r omega|, |v_x|)``."""
     surface_speed = rolling_radius * omega
@@ -383,7 +383,7 @@ def travel_slip(v_x: float, omega: float, rolling_radius: float) -> float:
     return (surface_speed - v_x) / speed if speed > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def soil_step(
     p: np.ndarray,
     soil: np.ndarray,
@@ -457,7 +457,7 @@ def soil_step(
     out[SO_COMPACTION_RESISTANCE] = resistance
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def finish_traction(
     out: np.ndarray, force_x: float, rolling_moment: float, rolling_radius: float
 ) -> None:

@@ -204,7 +204,7 @@ def tandem_grid(
     return padded_header, grids
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def effective_plane(
     header: np.ndarray, grid: np.ndarray, x: float, y: float
 ) -> tuple[float, float, float, float, float]:

@@ -26,6 +26,17 @@ plain call passes each of their array arguments anew, and inlined the coupled st
 7.9 us instead of 8.8 us (one tractor, best of 8 interleaved runs) at no extra compile time.
 The soil's, the contact's and the tables' entry points stay plain calls.
 
+Reference counting: every function on the step's path (this module's, the kernel's, the
+tables', the soil's, the drivers', the contact's) is compiled with ``_nrt=False``. None of them
+allocates an array; they only index and take row views (``params[w]``) of arrays their caller
+owns, and with numba's runtime (NRT) on, each view and each array passed to a plain call costs
+an atomic ``NRT_incref``/``NRT_decref`` pair that numba's pruning pass leaves in wherever the
+code branches (169 increfs and 251 decrefs in :func:`advance` alone). Sampled with ``perf``,
+they were 12 % of the 32-tractor step; without them the coupled step took 6.6 us instead of
+8.1 us (one tractor, best of 3 interleaved runs) with every trajectory byte-identical. A
+function that allocates cannot compile that way (numba refuses it), so the flag cannot hide
+a leak; ``tests/sims/test_compile_policy.py`` keeps the list.
+
 The tyre deflections (``f_x``, ``f_y``, and the last radial deflection, recorded), the
 drivers' integrators and the brake torques last commanded live in ``MjData.userdata``, so
 ``mj_resetData``, ``MjData`` copies and ``mj_getState``/``mj_setState`` carry them with the
@@ -527,7 +538,7 @@ def tyre_forces(
 # --- soil (issue 19, soil model): the per-wheel soil steps of tyre_forces --------------------
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _footprint_ahead(ax: float, ay: float, v_long: float) -> tuple[float, float]:
     """Unit vector (x, y) of the horizontal heading the wheel rolls towards."""
     heading = math.sqrt(ax * ax + ay * ay)
@@ -538,13 +549,13 @@ def _footprint_ahead(ax: float, ay: float, v_long: float) -> tuple[float, float]
     return fwd_x, fwd_y
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _footprint_half(radial: float, r0: float) -> float:
     """Half the footprint length (m) of a tyre deflected by ``radial`` (m)."""
     return min(max(math.sqrt(max(radial * (2.0 * r0 - radial), 0.0)), 0.01), r0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _soil_pre_step(
     w: int,
     p: np.ndarray,
@@ -590,7 +601,7 @@ def _soil_pre_step(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _soil_post_step(
     w: int,
     so: np.ndarray,
@@ -803,7 +814,7 @@ def check(
     return _find_failure(qpos, qvel, sensordata, tractor_layout, wheel_out)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _find_failure(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -970,7 +981,7 @@ def post_step(
     return rows, failed
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def advance(
     step1: np.uint64,
     step2: np.uint64,

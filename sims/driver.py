@@ -192,7 +192,7 @@ def pack_driver(
     return row, table
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def target_speed(t: float, table: np.ndarray) -> float:
     """Target speed (m/s) at time ``t`` (s): linear between the table's points, held outside."""
     times = table[0]
@@ -207,7 +207,7 @@ def target_speed(t: float, table: np.ndarray) -> float:
     return speeds[n - 1]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lane_offset(x: float, start: float, length: float, offset: float) -> float:
     """Lateral offset (m) of the lane-change path at ``x`` (m): (1 - cos)/2 over ``length``."""
     if x <= start:
@@ -217,7 +217,7 @@ def lane_offset(x: float, start: float, length: float, offset: float) -> float:
     return offset * 0.5 * (1.0 - math.cos(math.pi * (x - start) / length))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def mean_steer_angle(
     t: float, row: np.ndarray, x: float, y: float, yaw: float, speed: float
 ) -> float:
@@ -245,7 +245,7 @@ def mean_steer_angle(
     return math.atan(2.0 * row[D_WHEELBASE] * math.sin(bearing) / distance)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def ackermann(angle: float, wheelbase: float, track: float) -> tuple[float, float]:
     """Left and right steer angles (rad) for a mean (bicycle) steer angle (rad)."""
     if abs(angle) < 1e-9:
@@ -256,7 +256,7 @@ def ackermann(angle: float, wheelbase: float, track: float) -> tuple[float, floa
     )
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def driver_step(
     t: float,
     dt: float,

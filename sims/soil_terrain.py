@@ -116,7 +116,7 @@ def read_cone_index_map(path: str | Path) -> np.ndarray:
     return np.array(rows)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def cone_index_at(cone_map: np.ndarray, x: float) -> float:
     """The cone index (Pa) at ``x`` (m) of a map ``[M >= 1, 2]``: linear, held at the ends."""
     m = cone_map.shape[0]
@@ -131,7 +131,7 @@ def cone_index_at(cone_map: np.ndarray, x: float) -> float:
     return cone_map[i, 1] + frac * (cone_map[i + 1, 1] - cone_map[i, 1])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _cells(header: np.ndarray, x: float, y: float, half_width: float) -> tuple[int, int, int]:
     """The x cell of ``x`` and the y cells ``[first, stop)`` covering ``y +- half_width``;
     ``(-1, 0, 0)`` outside the grid."""
@@ -144,7 +144,7 @@ def _cells(header: np.ndarray, x: float, y: float, half_width: float) -> tuple[i
     return i, max(first, 0), min(max(stop, first + 1), ny)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rut_read(grid: np.ndarray, header: np.ndarray, x: float, y: float, half_width: float) -> float:
     """Mean compaction depth (m) of the cells a tyre of ``half_width`` (m) covers at lane
     position (``x``, ``y``) in m; 0 outside the grid (virgin soil)."""
@@ -157,7 +157,7 @@ def rut_read(grid: np.ndarray, header: np.ndarray, x: float, y: float, half_widt
     return total / (stop - first)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rut_write(
     grid: np.ndarray, header: np.ndarray, x: float, y: float, half_width: float, depth: float
 ) -> None:

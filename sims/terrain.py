@@ -178,7 +178,7 @@ def _grid_height_gradient_numpy(
     return np.where(inside, z, 0.0), np.where(inside, dzdx, 0.0), np.where(inside, dzdy, 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def packed_grid_height_gradient(
     header: np.ndarray, heights: np.ndarray, x: float, y: float
 ) -> tuple[float, float, float]:
