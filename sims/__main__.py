@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from sims.cli import main
+from sims.cli import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -18,12 +18,13 @@ options state their defaults through :class:`sims.cli.help.Formatter`.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from typing import Any, TextIO
+from typing import Any, NoReturn, TextIO
 
 import sims
 from sims.cli.arguments import join_negative_values
@@ -143,6 +144,16 @@ def _stdout_guarded() -> Iterator[_QuietWhenClosed]:
         sys.stdout = guard._stream
 
 
+def run() -> NoReturn:
+    """The program (``tractor-sim``, ``python -m sims``): :func:`main` on ``sys.argv``, then
+    exit. What is left is freed with the process: the interpreter's own last garbage
+    collections over the imported libraries' objects (numba's, matplotlib's) took 0.5 s of a
+    5 s sweep command, so they are frozen out of it (``gc.freeze``)."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     with _stdout_guarded():
@@ -178,4 +189,4 @@ def _main(argv: Sequence[str] | None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

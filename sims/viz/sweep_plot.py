@@ -134,18 +134,18 @@ def resonance_figure(
     if not single:  # beside the panels, where it covers no curve or peak
         curves = axes.flat[0].get_legend_handles_labels()
         fig.legend(*curves, loc="outside right upper", fontsize=8, title="combination")
-    title = "▼ simulated peak"
+    legend_title = "▼ simulated peak"
     if predicted or own:
         heading = "modal prediction" + (", each combination's in its colour" if own else "")
         if predicted_at_kmh is not None:
             heading += f" (linearised at {predicted_at_kmh:g} km/h)"
-        title += f"; lines: {heading}; dotted front, dashed rear runout"
+        legend_title += f"; lines: {heading}; dotted front, dashed rear runout"
     fig.legend(
         handles=handles,
         loc="outside lower center",
         ncol=4,
         fontsize=8,
-        title=title,
+        title=legend_title,
         title_fontsize=8,
     )
     fig.suptitle(f"{title}: resonance")

@@ -467,6 +467,21 @@ def test_a_varied_pressure_gets_a_labelled_prediction_per_combination() -> None:
         plt.close(fig)
 
 
+def test_the_resonance_plot_is_titled_with_the_sweep_it_shows() -> None:
+    """The figure's title names the sweep (the legend's heading once overwrote it)."""
+    import matplotlib.pyplot as plt
+
+    from sims.viz.sweep_plot import resonance_figure
+
+    result, peaks = _resonance([1.2], "tyres.rear.pressure_bar")
+    predicted = {"rear": {"bounce": 40.0}}
+    fig = resonance_figure(result, peaks, predicted, "runout (speed_kmh=30)", 40.0)
+    try:
+        assert fig.get_suptitle() == "runout (speed_kmh=30): resonance"
+    finally:
+        plt.close(fig)
+
+
 # --- 16. errors that blame the right place --------------------------------------------------------
 
 
