@@ -271,8 +271,7 @@ def tabulated(wheels: np.ndarray, w: int) -> bool:
     return wheels[w, W_STOP] > 0.0
 
 
-@njit(cache=True, _nrt=False)
-def vertical_force(
+def _vertical_force(
     entries: np.ndarray,
     wheels: np.ndarray,
     w: int,
@@ -307,8 +306,7 @@ def vertical_force(
     return k.deflection_load(p, deflection, deflection_rate)
 
 
-@njit(cache=True, _nrt=False)
-def at_load(
+def _at_load(
     entries: np.ndarray, wheels: np.ndarray, w: int, p: np.ndarray, load: float, dt: float
 ) -> None:
     """Wheel ``w``'s tabulated parameters (all but ``c_z``, ``d_z``) at ``load`` (N) and its
@@ -329,6 +327,39 @@ def at_load(
             p[int(entries[e, E_COLUMN])] = _lerp(entries, e, j, t)
     if load < wheels[w, W_LOAD_LOW] or load > wheels[w, W_LOAD_HIGH]:
         wheels[w, W_OUTSIDE] += dt
+
+
+#: The two hooks as plain calls (the rig's loops, :func:`step_wheels`: compiled once) and
+#: inlined into :func:`tabulated_load`. One body each: only the compilation differs.
+vertical_force = njit(cache=True, _nrt=False)(_vertical_force)
+at_load = njit(cache=True, _nrt=False)(_at_load)
+_vertical_force_inline = njit(inline="always")(_vertical_force)
+_at_load_inline = njit(inline="always")(_at_load)
+
+
+@njit(cache=True, _nrt=False)
+def tabulated_load(
+    entries: np.ndarray,
+    wheels: np.ndarray,
+    w: int,
+    p: np.ndarray,
+    hub_height: float,
+    hub_height_rate: float,
+    rotation_angle: float,
+    rotation_rate: float,
+    scale: float,
+    dt: float,
+) -> tuple[float, float]:
+    """:func:`vertical_force`, its load (N) times ``scale``, then :func:`at_load` at that load:
+    both in one call for the coupled step (a call cost 20 ns of the 30 and 47 ns each took per
+    wheel; inlined into the step instead, they doubled its compile time). Returns the scaled
+    load (N) and the radial deflection (m)."""
+    load, radial = _vertical_force_inline(
+        entries, wheels, w, p, hub_height, hub_height_rate, rotation_angle, rotation_rate
+    )
+    load *= scale
+    _at_load_inline(entries, wheels, w, p, load, dt)
+    return load, radial
 
 
 @njit(cache=True, _nrt=False)

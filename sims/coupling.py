@@ -420,11 +420,9 @@ def tyre_forces(
         phi = qpos[wheel_layout[w, WL_SPIN_QPOS]]
         phi_rate = qvel[wheel_layout[w, WL_SPIN_DOF]]
         if tc.tabulated(op_wheels, w):
-            load, radial = tc.vertical_force(
-                op_entries, op_wheels, w, p, height, height_rate, phi, phi_rate
+            load, radial = tc.tabulated_load(
+                op_entries, op_wheels, w, p, height, height_rate, phi, phi_rate, scale, dt
             )
-            load *= scale
-            tc.at_load(op_entries, op_wheels, w, p, load, dt)
         else:
             load, radial = tk.vertical_force(p, height, height_rate, phi, phi_rate)
             load *= scale
