@@ -85,6 +85,12 @@ def _deaths(pool: Any) -> str:
     return ", ".join(texts)
 
 
+def _call_once(waiting: list[Callable[[], None]]) -> None:
+    """Call and drop the callable ``waiting`` holds, if any (the caller's ``meanwhile``)."""
+    while waiting:
+        waiting.pop()()
+
+
 class LocalExecutor:
     """Batches on local processes (``jobs > 1``) or in this process (``jobs == 1``)."""
 
@@ -94,11 +100,20 @@ class LocalExecutor:
         self.notify = notify or (lambda message: None)
 
     def map_unordered(
-        self, fn: Callable, tasks: list[tuple], lost: Callable[[tuple, str], Any] | None = None
+        self,
+        fn: Callable,
+        tasks: list[tuple],
+        lost: Callable[[tuple, str], Any] | None = None,
+        meanwhile: Callable[[], None] | None = None,
     ) -> Iterable[Any]:
         """Yield ``fn(*task)`` results as they finish; for a task whose worker died each time
-        it ran (see the module), ``lost(task, why)`` (without ``lost``: an OSError)."""
+        it ran (see the module), ``lost(task, why)`` (without ``lost``: an OSError).
+        ``meanwhile`` is called once in this thread while the workers run (in one process:
+        first), before a result is read: the caller's own work, e.g. imports, overlaps theirs.
+        The workers are all started by then, so no fork happens while it runs."""
+        waiting = [meanwhile] if meanwhile is not None else []
         if self.jobs <= 1 or len(tasks) <= 1:
+            _call_once(waiting)
             for task in tasks:
                 yield fn(*task)
             return
@@ -110,7 +125,7 @@ class LocalExecutor:
             unfinished: list[int] = []
             for group in groups:
                 workers = self.jobs if len(group) > 1 else 1
-                done, why = yield from self._pool_round(fn, tasks, group, workers)
+                done, why = yield from self._pool_round(fn, tasks, group, workers, waiting)
                 left = [i for i in group if i not in done]
                 if why is None:
                     continue
@@ -127,9 +142,17 @@ class LocalExecutor:
                 unfinished += left
             pending = unfinished
 
-    def _pool_round(self, fn: Callable, tasks: list[tuple], group: list[int], workers: int):
-        """Run ``tasks[group]`` on a new pool of ``workers``, yielding results; returns the
-        indices done and, if a worker died, how."""
+    def _pool_round(
+        self,
+        fn: Callable,
+        tasks: list[tuple],
+        group: list[int],
+        workers: int,
+        waiting: list[Callable[[], None]],
+    ):
+        """Run ``tasks[group]`` on a new pool of ``workers``, yielding results (``waiting``: see
+        :func:`_call_once`, once all are submitted); returns the indices done and, if a worker
+        died, how."""
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -145,6 +168,7 @@ class LocalExecutor:
         )
         try:
             futures = {pool.submit(fn, *tasks[i]): i for i in group}
+            _call_once(waiting)  # a fork pool starts all its workers at the first submit
             for future in as_completed(futures):
                 try:
                     result = future.result()
@@ -182,12 +206,15 @@ class DaskExecutor:
         fn: Callable,
         tasks: list[tuple],
         lost: Callable[[tuple, str], Any] | None = None,
+        meanwhile: Callable[[], None] | None = None,
     ) -> Iterable[Any]:
         """Yield ``fn(*task)`` results as they finish on the cluster; for a task whose workers
-        died each time it ran (Dask retries it on another worker first), ``lost(task, why)``."""
+        died each time it ran (Dask retries it on another worker first), ``lost(task, why)``;
+        ``meanwhile`` as :meth:`LocalExecutor.map_unordered`'s, once all are submitted."""
         from distributed import KilledWorker, as_completed
 
         futures = {self.client.submit(fn, *task, pure=False): task for task in tasks}
+        _call_once([meanwhile] if meanwhile is not None else [])
         for future in as_completed(futures):
             try:
                 result = future.result()

@@ -278,6 +278,7 @@ def run_sweep(
     overwrite: bool = False,
     options: dict[str, Any] | None = None,
     notify: Callable[[str], None] | None = None,
+    meanwhile: Callable[[], None] | None = None,
 ) -> SweepResult:
     """Run (or resume) a sweep into ``out``; returns all results.
 
@@ -285,7 +286,9 @@ def run_sweep(
     point of the same settings is kept, also points outside ``points``, which join the grid)
     or ``overwrite`` (delete its point files). ``options`` (JSON-ready, e.g. the command line's
     ``--window-s``) are stored and must match on resume, like ``base_overrides``; ``notify``
-    receives one-line messages (points kept, added, recomputed).
+    receives one-line messages (points kept, added, recomputed); ``meanwhile`` is called once
+    while the points run (:meth:`sims.analysis.executors.LocalExecutor.map_unordered`), if any
+    are left to run.
     """
     if resume and overwrite:
         raise UserError("--resume and --overwrite exclude each other: continue or replace")
@@ -303,6 +306,7 @@ def run_sweep(
             overwrite,
             options,
             notify,
+            meanwhile,
         )
 
 
@@ -319,6 +323,7 @@ def _run_sweep_locked(
     overwrite: bool,
     options: dict[str, Any] | None,
     notify: Callable[[str], None] | None,
+    meanwhile: Callable[[], None] | None,
 ) -> SweepResult:
     """:func:`run_sweep`, holding the lock of ``out``."""
     say = notify or (lambda message: None)
@@ -409,7 +414,7 @@ def _run_sweep_locked(
     by_key = {p.key: p for p in points}
     try:
         tasks = [(scenario_ref, base_overrides, b) for b in batches]
-        for batch_results in executor.map_unordered(run_points, tasks, _lost_batch):
+        for batch_results in executor.map_unordered(run_points, tasks, _lost_batch, meanwhile):
             for result in batch_results:
                 point = by_key[result["key"]]
                 result[SETTINGS_KEY] = signature

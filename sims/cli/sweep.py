@@ -268,6 +268,11 @@ def run(args: argparse.Namespace) -> int:
         return _sweep_locked(args, scenario, overrides, grid(speeds, varies), out)
 
 
+def _import_plotting() -> None:
+    """Import the plots (matplotlib: about 0.9 s) while the sweep's workers run."""
+    import sims.viz.sweep_plot  # noqa: F401
+
+
 def _sweep_locked(
     args: argparse.Namespace, scenario: Any, overrides: list[str], points: list, out: Path
 ) -> int:
@@ -297,6 +302,7 @@ def _sweep_locked(
             overwrite=args.overwrite,
             options=options,
             notify=progress.note,
+            meanwhile=_import_plotting,
         )
     except KeyboardInterrupt:
         progress.close()
