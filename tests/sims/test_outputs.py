@@ -325,6 +325,42 @@ def test_a_dead_worker_is_said_in_one_line_its_batch_retried_or_lost_the_others_
     assert said and all("\n" not in line and "worker process died" in line for line in said)
 
 
+def _wait_for(folder: str, k: int) -> int:
+    """Task ``k``: say it started, then wait for the parent's ``go`` file: ``k`` once it came,
+    -1 if it did not within 20 s (the parent read no result before it said go)."""
+    Path(folder, f"started{k}").write_text(str(os.getpid()))
+    deadline = time.monotonic() + 20
+    while not Path(folder, "go").exists():
+        if time.monotonic() > deadline:
+            return -1
+        time.sleep(0.01)
+    return k
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_callers_meanwhile_work_runs_once_in_its_process_while_the_workers_run(
+    tmp_path: Path, jobs: int
+) -> None:
+    folder = str(tmp_path)
+    calls: list[tuple[int, list[str]]] = []
+
+    def meanwhile() -> None:
+        if jobs > 1:  # both workers started and waiting: it overlaps them
+            deadline = time.monotonic() + 60
+            while len(list(tmp_path.glob("started*"))) < 2 and time.monotonic() < deadline:
+                time.sleep(0.01)
+        calls.append((os.getpid(), sorted(p.name for p in tmp_path.glob("started*"))))
+        Path(folder, "go").write_text("go")
+
+    tasks = [(folder, 0), (folder, 1)]
+    results = LocalExecutor(jobs).map_unordered(_wait_for, tasks, meanwhile=meanwhile)
+    assert sorted(results) == [0, 1]
+    started = ["started0", "started1"] if jobs > 1 else []  # in one process: before the tasks
+    assert calls == [(os.getpid(), started)]
+    workers = {int(p.read_text()) for p in tmp_path.glob("started*")}
+    assert (os.getpid() in workers) == (jobs == 1)
+
+
 # ------------------------------------------------------------------- bounded reads
 READERS = {
     "scenario": lambda path: __import__("sims.scenario").scenario.load_scenario(path),
