@@ -22,12 +22,14 @@ constant-parameter case runs the kernel as before.
 Packing (:meth:`OperatingTables.bundle`, a tuple ``(entries, wheels, programme,
 programme_n)``): one float row per table entry (``entries[K, :]``, columns ``E_*``: the kernel
 column, node counts, the pressure its load row was last computed at, whether that row is
-constant along the load, then the load nodes (N), the pressure nodes (Pa), the values
-``[pressure][load]``, the load row at the current pressure and its segments' slopes and
-intercepts) and one per wheel (``wheels[N, :]``, columns ``W_*``: its entries, the ``c_z`` and
-``d_z`` entries, the load range all its tables cover (N), the current pressure (Pa), the time
-spent outside that range (s), whether its tables share one load axis). Two arrays, not a dozen:
-every array a compiled function touches costs reference counting per call. ``programme[N, P, 2]``
+constant along the load, then the load nodes (N), the load row at the current pressure and its
+segments' slopes and intercepts, all that a step reads, side by side (between steps the rows
+leave the processor's cache: read together, they come back in fewer lines); then the pressure
+nodes (Pa) and the values ``[pressure][load]``) and one per wheel (``wheels[N, :]``, columns
+``W_*``: its entries, the ``c_z`` and ``d_z`` entries, the load range all its tables cover
+(N), the current pressure (Pa), the time spent outside that range (s), whether its tables
+share one load axis). Two arrays, not a dozen: every array a compiled function touches costs
+reference counting per call. ``programme[N, P, 2]``
 and ``programme_n[N]``: each wheel's pressure over time, ``(t_s, Pa)`` points, linear between
 them and held beyond. The pressure axis is interpolated only when the pressure changes (the
 load row, its flatness and segment slopes then); the load axis every step, but an entry constant
@@ -75,8 +77,9 @@ E_VERTICAL = 3  # 1 for c_z, d_z (set by vertical_force, not at_load)
 E_ROW_PRESSURE = 4  # Pa, the pressure the load row was computed at (NaN: not yet)
 E_SIZE = 5  # M, nodes per axis reserved
 E_FLAT = 6  # 1 if the load row (at E_ROW_PRESSURE) is constant along the load
-E_NODES = 7  # load nodes [M], pressure nodes [M], values [M*M], load row [M], and per load
-# segment its slope [M] and intercept [M] (of c_z's spring load: _spring_load)
+E_NODES = 7  # load nodes [M], the load row [M] and per load segment its slope [M] and
+# intercept [M] (of c_z's spring load: _spring_load), then pressure nodes [M], values [M*M]: what
+# every step reads first and together (a wheel's rows fall out of the cache between steps)
 
 # Wheel columns (wheels[w, :]).
 W_FIRST = 0  # first entry
@@ -128,11 +131,12 @@ class OperatingTables:
                 0.0,
             )
             row[E_NODES : E_NODES + len(table.load)] = table.load
-            row[E_NODES + size : E_NODES + size + len(table.pressure)] = table.pressure
+            pressures = E_NODES + 4 * size
+            row[pressures : pressures + len(table.pressure)] = table.pressure
             grid = np.zeros((size, size))
             values = np.array(table.values)
             grid[: values.shape[0], : values.shape[1]] = values
-            row[E_NODES + 2 * size : E_NODES + 2 * size + size * size] = grid.ravel()
+            row[E_NODES + 5 * size : E_NODES + 5 * size + size * size] = grid.ravel()
             wheel = self.wheels[w]
             if not wheel[W_STOP]:
                 wheel[W_FIRST] = e
@@ -203,9 +207,9 @@ def _load_row(entries: np.ndarray, e: int, pressure: float) -> None:
         return
     size = int(entries[e, E_SIZE])
     n_load = max(int(entries[e, E_N_LOAD]), 1)
-    i, u = _bracket(entries, e, E_NODES + size, int(entries[e, E_N_PRESSURE]), pressure)
-    values = E_NODES + 2 * size
-    out = values + size * size
+    i, u = _bracket(entries, e, E_NODES + 4 * size, int(entries[e, E_N_PRESSURE]), pressure)
+    values = E_NODES + 5 * size
+    out = E_NODES + size
     flat = True
     for j in range(n_load):
         value = entries[e, values + i * size + j]
@@ -229,7 +233,7 @@ def _load_row(entries: np.ndarray, e: int, pressure: float) -> None:
 def _lerp(entries: np.ndarray, e: int, j: int, t: float) -> float:
     """The load row's value at node ``j`` plus fraction ``t`` towards the next."""
     size = int(entries[e, E_SIZE])
-    out = E_NODES + 2 * size + size * size
+    out = E_NODES + size
     value = entries[e, out + j]
     if t > 0.0:
         value = value + t * (entries[e, out + j + 1] - value)
@@ -252,7 +256,7 @@ def _spring_load(entries: np.ndarray, e: int, deflection: float) -> float:
     clamped. The file's check ``c_0 - s*F_0 > 0`` makes the root unique."""
     size = int(entries[e, E_SIZE])
     n_load = int(entries[e, E_N_LOAD])
-    out = E_NODES + 2 * size + size * size
+    out = E_NODES + size
     c_prev = entries[e, out]
     if n_load < 2 or deflection * c_prev <= entries[e, E_NODES]:
         return c_prev * deflection
