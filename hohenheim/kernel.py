@@ -115,7 +115,13 @@ OUT_DFX = 5  # m/s, deflection rates
 OUT_DFY = 6
 OUT_VSLX = 7  # m/s, sliding velocity of the tread
 OUT_VSLY = 8
-N_OUTPUTS = 9
+# Each axis: the spring force F_s (N) at the deflection the step ends with, then that deflection
+# (m; 0 where the step ended on the grip bound, whose force is not exactly the deflection's) and
+# the spring's c1, c2: the next step starts from that deflection and reuses the force where all
+# three match (two ``pow`` calls fewer per wheel and step, the same numbers; _held_force).
+OUT_SPRING_FX = 9
+OUT_SPRING_FY = 13
+N_OUTPUTS = 17
 
 #: Largest steady-state slip and slip angle the inverse curves return.
 SLIP_MAX = 1.0
@@ -138,6 +144,34 @@ def spring_force(deflection: float, c1: float, c2: float) -> float:
 def spring_deflection(force: float, c1: float, c2: float) -> float:
     """Inverse of :func:`spring_force`: deflection (m) that carries ``force`` (N)."""
     return math.copysign((abs(force) / c1) ** (1.0 / c2), force)
+
+
+@njit(cache=True, inline="always")
+def spring_forces(f_x: float, f_y: float, p: np.ndarray) -> tuple[float, float]:
+    """The spring forces ``F_s`` (N) of deflections ``f`` (m) with the parameters ``p``."""
+    return spring_force(f_x, p[P_C1X], p[P_C2X]), spring_force(f_y, p[P_C1Y], p[P_C2Y])
+
+
+@njit(cache=True, inline="always")
+def _held_force(f: float, c1: float, c2: float, out: np.ndarray, column: int) -> float:
+    """:func:`spring_force` of ``f`` (m): the force ``out[column]`` holds where the three columns
+    after it are this (nonzero) deflection and ``c1``, ``c2`` (the last step's end), else
+    computed."""
+    if f != 0.0 and f == out[column + 1] and c1 == out[column + 2] and c2 == out[column + 3]:
+        return out[column]
+    return spring_force(f, c1, c2)
+
+
+@njit(cache=True, inline="always")
+def _hold_force(
+    f: float, force: float, c1: float, c2: float, exact: bool, out: np.ndarray, column: int
+) -> None:
+    """``force`` (N) into ``out[column]`` and, if it is exactly the spring force of ``f`` (m)
+    with ``c1``, ``c2`` (``exact``), those after it for :func:`_held_force` (else 0: none)."""
+    out[column] = force
+    out[column + 1] = f if exact else 0.0
+    out[column + 2] = c1
+    out[column + 3] = c2
 
 
 #: Curve axes (the ``axis`` argument of :func:`curve_inverse`): longitudinal (slip) and lateral
@@ -227,7 +261,7 @@ def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float
     return c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def _independent_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -236,8 +270,22 @@ def _independent_sliding(
     ``v_sl = V*(S/|F_s|)*F_s``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
     :func:`sliding_velocity_jacobian`.
     """
-    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
-    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+    force_x, force_y = spring_forces(f_x, f_y, p)
+    return _independent_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+
+
+@njit(cache=True, _nrt=False)
+def _independent_sliding_at(
+    f_x: float,
+    f_y: float,
+    force_x: float,
+    force_y: float,
+    speed: float,
+    load: float,
+    p: np.ndarray,
+    table: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """:func:`_independent_sliding` with the spring forces ``F_s`` (N) of ``f`` given."""
     rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
     rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     slip, slip_slope = steady_slip_slope(force_x, load, p, table)
@@ -291,7 +339,24 @@ def _ellipse_curves(
 def _ellipse_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
-    """The ``ellipse`` form: ``v_sl = V*S*F_s/|F_s|`` with ``S = c_x^2*S_x(rho) + c_y^2*S_y(rho)``,
+    """The ``ellipse`` form, :func:`_ellipse_sliding_at` with the spring forces of ``f``."""
+    force_x, force_y = spring_forces(f_x, f_y, p)
+    return _ellipse_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+
+
+@njit(cache=True, inline="always")
+def _ellipse_sliding_at(
+    f_x: float,
+    f_y: float,
+    force_x: float,
+    force_y: float,
+    speed: float,
+    load: float,
+    p: np.ndarray,
+    table: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """The ``ellipse`` form at deflections ``f`` (m) carrying the spring forces ``F_s`` (N):
+    ``v_sl = V*S*F_s/|F_s|`` with ``S = c_x^2*S_x(rho) + c_y^2*S_y(rho)``,
     utilisation ``rho = |(u_x, u_y)|``, ``u = (F_sx/(mu_x F_z), F_sy/(mu_y F_z))``, direction
     ``c = u/rho``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
     :func:`sliding_velocity_jacobian`; the derivation is in docs/tyre-model.md.
@@ -302,8 +367,6 @@ def _ellipse_sliding(
     """
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
-    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
     rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
     rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     force = math.sqrt(force_x * force_x + force_y * force_y)
@@ -397,11 +460,28 @@ def _sign(value: float) -> float:
     return 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def _paper_sliding(
     f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
-    """The ``paper`` form, eqs. 4-7 as printed: ``v_sl_x = V*(s_st + tan(a_st)/tan(delta))``,
+    """The ``paper`` form, :func:`_paper_sliding_at` with the spring forces of ``f``."""
+    force_x, force_y = spring_forces(f_x, f_y, p)
+    return _paper_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+
+
+@njit(cache=True, _nrt=False)
+def _paper_sliding_at(
+    f_x: float,
+    f_y: float,
+    force_x: float,
+    force_y: float,
+    speed: float,
+    load: float,
+    p: np.ndarray,
+    table: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """The ``paper`` form at deflections ``f`` (m) carrying the spring forces ``F_s`` (N),
+    eqs. 4-7 as printed: ``v_sl_x = V*(s_st + tan(a_st)/tan(delta))``,
     ``v_sl_y = V*(tan(a_st) + |s_st|*F_y/|F_x|)`` with ``tan(delta) = F_y/F_x`` (signed
     ``s_st``, ``a_st``). Both are ``v_sl = V*G*F_s``, ``G = g_x(|F_sx|) + g_y(|F_sy|)``,
     ``g_x = s_st/|F_sx|``, ``g_y = tan(a_st)/|F_sy|``; where a force is 0 its ``g`` is the
@@ -411,8 +491,6 @@ def _paper_sliding(
     """
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    force_x = spring_force(f_x, p[P_C1X], p[P_C2X])
-    force_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
     rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
     rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     g_x, dg_x = _secant_slip(force_x, load, p, table)
@@ -439,12 +517,28 @@ def sliding_velocity_jacobian(
     in the tyre's combined-slip form (``P_COMBINED_SLIP``). Every form slides parallel to the
     spring force ``F_s`` and has ``v_sl = 0`` at standstill.
     """
+    force_x, force_y = spring_forces(f_x, f_y, p)
+    return _sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+
+
+@njit(cache=True, inline="always")
+def _sliding_at(
+    f_x: float,
+    f_y: float,
+    force_x: float,
+    force_y: float,
+    speed: float,
+    load: float,
+    p: np.ndarray,
+    table: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """:func:`sliding_velocity_jacobian` with the spring forces ``F_s`` (N) of ``f`` given."""
     form = p[P_COMBINED_SLIP]
     if form == COMBINED_ELLIPSE:
-        return _ellipse_sliding(f_x, f_y, speed, load, p, table)
+        return _ellipse_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
     if form == COMBINED_PAPER:
-        return _paper_sliding(f_x, f_y, speed, load, p, table)
-    return _independent_sliding(f_x, f_y, speed, load, p, table)
+        return _paper_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+    return _independent_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
 
 
 @njit(cache=True, inline="always")
@@ -504,6 +598,8 @@ def _on_grip_bound(
 def _limited_deflections(
     f_x: float,
     f_y: float,
+    old_x: float,
+    old_y: float,
     new_x: float,
     new_y: float,
     drive_x: float,
@@ -512,7 +608,7 @@ def _limited_deflections(
     limit_y: float,
     p: np.ndarray,
     ellipse: bool,
-) -> tuple[float, float, float, float]:
+) -> tuple[float, float, float, float, bool]:
     """The new deflections (m) limited so their spring forces (N) lie within the grip bound
     (the friction ellipse with half-axes ``mu_x F_z``, ``mu_y F_z``, the largest forces the
     curves give; the box of those for the ``independent`` form), and those forces.
@@ -520,23 +616,24 @@ def _limited_deflections(
     Where the step would leave the bounds, the tread slides and its force, on the bound, points
     along the sliding velocity: along the kinematic drive ``u`` when the demand exceeds the
     grip (the old force was within the bounds), along the old spring force when the grip
-    shrank under it (a falling wheel load; the deflection relaxes).
+    shrank under it (a falling wheel load; the deflection relaxes). ``old_x``, ``old_y``: the
+    spring forces (N) of the old deflections ``f``. The last value returned says whether the
+    forces are those of the deflections returned exactly (not limited).
     """
-    force_x = spring_force(new_x, p[P_C1X], p[P_C2X])
-    force_y = spring_force(new_y, p[P_C1Y], p[P_C2Y])
+    force_x, force_y = spring_forces(new_x, new_y, p)
     scale = grip_scale(force_x, force_y, limit_x, limit_y, ellipse)
     if scale >= 1.0:
-        return new_x, new_y, force_x, force_y
+        return new_x, new_y, force_x, force_y, True
     if scale <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    old_x = spring_force(f_x, p[P_C1X], p[P_C2X])
-    old_y = spring_force(f_y, p[P_C1Y], p[P_C2Y])
+        return 0.0, 0.0, 0.0, 0.0, True
     inside = grip_scale(old_x, old_y, limit_x, limit_y, ellipse) >= 1.0
     if inside and (drive_x != 0.0 or drive_y != 0.0):
-        return _on_grip_bound(drive_x, drive_y, limit_x, limit_y, p, ellipse)
-    if old_x != 0.0 or old_y != 0.0:
-        return _on_grip_bound(old_x, old_y, limit_x, limit_y, p, ellipse)
-    return _on_grip_bound(force_x, force_y, limit_x, limit_y, p, ellipse)
+        bound = _on_grip_bound(drive_x, drive_y, limit_x, limit_y, p, ellipse)
+    elif old_x != 0.0 or old_y != 0.0:
+        bound = _on_grip_bound(old_x, old_y, limit_x, limit_y, p, ellipse)
+    else:
+        bound = _on_grip_bound(force_x, force_y, limit_x, limit_y, p, ellipse)
+    return bound[0], bound[1], bound[2], bound[3], False
 
 
 @njit(cache=True, inline="always")
@@ -580,8 +677,11 @@ def wheel_step(
 
     f_x = state[S_FX]
     f_y = state[S_FY]
-    vsl_x, vsl_y, j_xx, j_xy, j_yx, j_yy = sliding_velocity_jacobian(
-        f_x, f_y, speed, grip_load, p, table
+    c1x, c2x, c1y, c2y = p[P_C1X], p[P_C2X], p[P_C1Y], p[P_C2Y]
+    old_x = _held_force(f_x, c1x, c2x, out, OUT_SPRING_FX)
+    old_y = _held_force(f_y, c1y, c2y, out, OUT_SPRING_FY)
+    vsl_x, vsl_y, j_xx, j_xy, j_yx, j_yy = _sliding_at(
+        f_x, f_y, old_x, old_y, speed, grip_load, p, table
     )
     rate_x = drive_x - vsl_x
     rate_y = drive_y - vsl_y
@@ -589,8 +689,19 @@ def wheel_step(
     delta_x, delta_y = _implicit_correction(dt * rate_x, dt * rate_y, dt, j_xx, j_xy, j_yx, j_yy)
     vsl_x += j_xx * delta_x + j_xy * delta_y
     vsl_y += j_yx * delta_x + j_yy * delta_y
-    new_x, new_y, spring_x, spring_y = _limited_deflections(
-        f_x, f_y, f_x + delta_x, f_y + delta_y, drive_x, drive_y, limit_x, limit_y, p, ellipse
+    new_x, new_y, spring_x, spring_y, exact = _limited_deflections(
+        f_x,
+        f_y,
+        old_x,
+        old_y,
+        f_x + delta_x,
+        f_y + delta_y,
+        drive_x,
+        drive_y,
+        limit_x,
+        limit_y,
+        p,
+        ellipse,
     )
     rate_x = (new_x - f_x) / dt
     rate_y = (new_y - f_y) / dt
@@ -614,6 +725,8 @@ def wheel_step(
     out[OUT_DFY] = rate_y
     out[OUT_VSLX] = vsl_x
     out[OUT_VSLY] = vsl_y
+    _hold_force(new_x, spring_x, c1x, c2x, exact, out, OUT_SPRING_FX)
+    _hold_force(new_y, spring_y, c1y, c2y, exact, out, OUT_SPRING_FY)
 
 
 @njit(cache=True, inline="always")
