@@ -5,12 +5,17 @@
   off), measured side by side;
 - the wall time of a 26-point speed sweep (10..60 km/h, 30 s simulated per point) on this
   machine's cores (``run_sweep`` with local processes), cold (first, including the workers'
-  start) and warm.
+  start) and warm;
+- the same sweep as the whole command, ``python -m sims sweep runout ...`` in a new process
+  (start-up, the modal prediction, the summary and the plot included), against the warm sweep
+  timed beside it: the goal is the command within 1.5x of the sweep itself.
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -46,16 +51,38 @@ def run() -> list[Goal]:
     goals = ratio_goals(times, f"{BATCH} tractors", 1.3, 1.02)
 
     jobs = os.cpu_count() or 1
-    points = grid(parse_speeds("10:60:2"), [])
+    points = grid(parse_speeds(SPEEDS), [])
     overrides = ["duration_s=30", "settle_s=5"]
-    for label in ("cold", "warm"):
+    walls: dict[str, list[float]] = {"cold": [], "warm": [], "command": []}
+    for label in ("cold", "warm", "command", "warm", "command"):
         with tempfile.TemporaryDirectory() as tmp:
             start = time.perf_counter()
-            run_sweep("runout", overrides, points, Path(tmp), jobs=jobs)
-            wall = time.perf_counter() - start
-        simulated = len(points) * 30.0
+            if label == "command":
+                _sweep_command(overrides, jobs, Path(tmp) / "sweep")
+            else:
+                run_sweep("runout", overrides, points, Path(tmp), jobs=jobs)
+            walls[label].append(time.perf_counter() - start)
+    simulated = len(points) * 30.0
+    for label, text in (("cold", "sweep (cold)"), ("warm", "sweep (warm)")):
+        wall = min(walls[label])
         print(
-            f"sweep ({label}): {len(points)} points x 30 s on {jobs} processes: {wall:.1f} s wall, "
+            f"{text}: {len(points)} points x 30 s on {jobs} processes: {wall:.1f} s wall, "
             f"{simulated / wall:.0f} s simulated per s (information)"
         )
+    command, warm = min(walls["command"]), min(walls["warm"])
+    print(f"the same as a command, whole process: {command:.1f} s wall (best of 2)")
+    goals.append(Goal("sweep command, whole process / the sweep itself", command / warm, 1.5))
     return goals
+
+
+#: The sweep's speeds (km/h, the command line's form).
+SPEEDS = "10:60:2"
+
+
+def _sweep_command(overrides: list[str], jobs: int, out: Path) -> None:
+    """``python -m sims sweep runout`` over :data:`SPEEDS` into ``out``, in a new process."""
+    sets = [word for o in overrides for word in ("--set", o)]
+    words = ["sweep", "runout", "--speeds-kmh", SPEEDS, "--jobs", str(jobs), "--out", str(out)]
+    subprocess.run(
+        [sys.executable, "-m", "sims", *words, *sets], check=True, stdout=subprocess.DEVNULL
+    )
