@@ -261,21 +261,8 @@ def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float
     return c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
 
 
-@njit(cache=True, inline="always")
-def _independent_sliding(
-    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
-) -> tuple[float, float, float, float, float, float]:
-    """The ``independent`` form (the project's first): ``v_sl`` parallel to the spring force
-    ``F_s`` with magnitude ``V*S``, ``S = sqrt(s_st(F_sx)^2 + tan(a_st(F_sy))^2)``; so
-    ``v_sl = V*(S/|F_s|)*F_s``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
-    :func:`sliding_velocity_jacobian`.
-    """
-    force_x, force_y = spring_forces(f_x, f_y, p)
-    return _independent_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
-
-
 @njit(cache=True, _nrt=False)
-def _independent_sliding_at(
+def _independent_sliding(
     f_x: float,
     f_y: float,
     force_x: float,
@@ -285,7 +272,11 @@ def _independent_sliding_at(
     p: np.ndarray,
     table: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
-    """:func:`_independent_sliding` with the spring forces ``F_s`` (N) of ``f`` given."""
+    """The ``independent`` form (the project's first) at deflections ``f`` (m) carrying the
+    spring forces ``F_s`` (N): ``v_sl`` parallel to ``F_s`` with magnitude ``V*S``,
+    ``S = sqrt(s_st(F_sx)^2 + tan(a_st(F_sy))^2)``; so ``v_sl = V*(S/|F_s|)*F_s``. Returns
+    ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as :func:`sliding_velocity_jacobian`.
+    """
     rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
     rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     slip, slip_slope = steady_slip_slope(force_x, load, p, table)
@@ -337,15 +328,6 @@ def _ellipse_curves(
 
 @njit(cache=True, inline="always")
 def _ellipse_sliding(
-    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
-) -> tuple[float, float, float, float, float, float]:
-    """The ``ellipse`` form, :func:`_ellipse_sliding_at` with the spring forces of ``f``."""
-    force_x, force_y = spring_forces(f_x, f_y, p)
-    return _ellipse_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
-
-
-@njit(cache=True, inline="always")
-def _ellipse_sliding_at(
     f_x: float,
     f_y: float,
     force_x: float,
@@ -460,17 +442,8 @@ def _sign(value: float) -> float:
     return 0.0
 
 
-@njit(cache=True, inline="always")
-def _paper_sliding(
-    f_x: float, f_y: float, speed: float, load: float, p: np.ndarray, table: np.ndarray
-) -> tuple[float, float, float, float, float, float]:
-    """The ``paper`` form, :func:`_paper_sliding_at` with the spring forces of ``f``."""
-    force_x, force_y = spring_forces(f_x, f_y, p)
-    return _paper_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
-
-
 @njit(cache=True, _nrt=False)
-def _paper_sliding_at(
+def _paper_sliding(
     f_x: float,
     f_y: float,
     force_x: float,
@@ -535,10 +508,10 @@ def _sliding_at(
     """:func:`sliding_velocity_jacobian` with the spring forces ``F_s`` (N) of ``f`` given."""
     form = p[P_COMBINED_SLIP]
     if form == COMBINED_ELLIPSE:
-        return _ellipse_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+        return _ellipse_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
     if form == COMBINED_PAPER:
-        return _paper_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
-    return _independent_sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+        return _paper_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
+    return _independent_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
 
 
 @njit(cache=True, inline="always")

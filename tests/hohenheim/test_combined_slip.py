@@ -123,7 +123,9 @@ def test_every_declared_form_runs_in_the_kernel():
     }
     with kernel.plain_python():  # each form's own function, interpreted
         own = {
-            form.name: getattr(kernel, form.sliding)(f_x, f_y, speed, LOAD, rows[form.name], table)
+            form.name: getattr(kernel, form.sliding)(
+                f_x, f_y, *kernel.spring_forces(f_x, f_y, p), speed, LOAD, rows[form.name], table
+            )
             for form in combined_slip.FORMS
         }
     for name, result in switched.items():
