@@ -1,7 +1,8 @@
 """The coupled tractor at a 2 ms step on one core, against MuJoCo alone, measured side by side.
 
-Variants (interleaved over the repeats; the best, i.e. shortest, batch of each reported: on a
-shared machine the others measure the neighbours' load):
+Variants (interleaved over the repeats; the best, i.e. shortest, batch of each reported as its
+time: on a shared machine the others measure the neighbours' load; ratios and goals are the
+median over the rounds of the two variants' batches of the same round, :meth:`Times.ratio`):
 
 - ``coupled``: ``Simulation.step`` (mj_step1, tyre forces into xfrc_applied, drivers, mj_step2,
   checks), compiled loop, the shipped tyres with their tables over load and pressure;
@@ -45,15 +46,33 @@ def _bare_loop(step: np.uint64, model: np.uint64, data: np.uint64, n: int) -> No
         call_model_data(step, model, data)
 
 
-def measure(variants: dict[str, Callable[[], float]], repeats: int = REPEATS) -> dict[str, float]:
-    """Seconds per step of each variant: the best of ``repeats`` batches, interleaved."""
+class Times(dict):
+    """Seconds per step of each variant, the best of its interleaved batches (a ``dict``), and
+    every batch (:attr:`samples`, one list per variant, round by round)."""
+
+    samples: dict[str, list[float]]
+
+    def ratio(self, a: str, b: str) -> float:
+        """Variant ``a``'s time over ``b``'s: the median of the ratios of their batches of the same
+        round. Measured seconds apart, a pair shares the machine's load; the ratio of the best
+        batches does not (one lucky batch of ``b`` moved it by 20 % here)."""
+        ratios = sorted(x / y for x, y in zip(self.samples[a], self.samples[b], strict=True))
+        middle = len(ratios) // 2
+        return ratios[middle] if len(ratios) % 2 else 0.5 * (ratios[middle - 1] + ratios[middle])
+
+
+def measure(variants: dict[str, Callable[[], float]], repeats: int = REPEATS) -> Times:
+    """Seconds per step of each variant: the best of ``repeats`` batches, interleaved (each
+    round runs every variant once), with every batch kept (:class:`Times`)."""
     for fn in variants.values():
         fn()  # warm up
     samples: dict[str, list[float]] = {name: [] for name in variants}
     for _ in range(repeats):
         for name, fn in variants.items():
             samples[name].append(fn())
-    return {name: min(v) for name, v in samples.items()}
+    times = Times({name: min(v) for name, v in samples.items()})
+    times.samples = samples
+    return times
 
 
 #: Names of the variants the goals compare.
@@ -132,31 +151,30 @@ def coupled_variants(n_tractors: int, steps: int) -> dict[str, Callable[[], floa
     return variants
 
 
-def print_times(times: dict[str, float], n_tractors: int) -> None:
-    """The table of times (us per step), real-time factors (aggregate over ``n_tractors``) and
-    ratios to the coupled step."""
-    coupled = times[COUPLED]
+def print_times(times: Times, n_tractors: int) -> None:
+    """The table of times (us per step, the best batch), real-time factors (aggregate over
+    ``n_tractors``) and ratios to the coupled step (medians of paired batches)."""
     print(f"{'variant':<32} {'us/step':>9} {'real-time factor':>17} {'coupled / variant':>18}")
     for name, t in times.items():
-        print(f"{name:<32} {t * 1e6:>9.2f} {n_tractors * DT / t:>17.0f} {coupled / t:>18.2f}")
+        ratio = times.ratio(COUPLED, name)
+        print(f"{name:<32} {t * 1e6:>9.2f} {n_tractors * DT / t:>17.0f} {ratio:>18.2f}")
     if BARE in times:
         print(
-            f"MuJoCo's own cost: visual geoms {times[BARE_VISUAL] / times[BARE]:.3f} x, "
-            f"sensors {times[BARE] / times[BARE_NO_SENSORS]:.3f} x the bare step without them"
+            f"MuJoCo's own cost: visual geoms {times.ratio(BARE_VISUAL, BARE):.3f} x, "
+            f"sensors {times.ratio(BARE, BARE_NO_SENSORS):.3f} x the bare step without them"
         )
 
 
-def ratio_goals(
-    times: dict[str, float], label: str, bare_limit: float, tables_limit: float
-) -> list[Goal]:
-    """The goals on the coupled step: against bare ``mj_step`` (its compiled loop, or the
-    Python loop where that is unavailable) and against constant tyres."""
-    bare = times.get(BARE, times[BARE_PYTHON])
+def ratio_goals(times: Times, label: str, bare_limit: float, tables_limit: float) -> list[Goal]:
+    """The goals on the coupled step (median ratios of paired batches, :meth:`Times.ratio`):
+    against bare ``mj_step`` (its compiled loop, or the Python loop where that is unavailable)
+    and against constant tyres."""
+    bare = BARE if BARE in times else BARE_PYTHON
     return [
-        Goal(f"{label}: coupled / bare mj_step", times[COUPLED] / bare, bare_limit),
+        Goal(f"{label}: coupled / bare mj_step", times.ratio(COUPLED, bare), bare_limit),
         Goal(
             f"{label}: coupled with tables / constant tyres",
-            times[COUPLED] / times[CONSTANT],
+            times.ratio(COUPLED, CONSTANT),
             tables_limit,
         ),
     ]
@@ -187,6 +205,6 @@ def run() -> list[Goal]:
     print(f"(information: real-time factor {DT / times[COUPLED]:.0f}, was a goal of >= 300)")
     goals = ratio_goals(times, "one tractor", 1.5, 1.02)
     goals.append(
-        Goal("one tractor: coupled / cylinder contacts", times[COUPLED] / times[CONTACTS], 1.0)
+        Goal("one tractor: coupled / cylinder contacts", times.ratio(COUPLED, CONTACTS), 1.0)
     )
     return goals

@@ -45,3 +45,16 @@ def test_check_exits_non_zero_only_on_a_miss(
     out = capsys.readouterr().out
     assert ("MISSED: stand-in ratio = 1.900 (goal <= 1.5)" in out) == missed
     assert ("goal stand-in ratio = 1.100 (goal <= 1.5): met" in out) != missed
+
+
+def test_ratios_are_medians_of_paired_batches_not_of_the_best() -> None:
+    """One lucky batch of the yardstick (0.5 s among 1 s) would move the ratio of the best
+    batches from 2 to 4; the median of the rounds' ratios stays at 2."""
+    from bench.tractor_bench import Times
+
+    times = Times({"a": 2.0, "b": 0.5})
+    times.samples = {"a": [2.0, 2.0, 2.0], "b": [1.0, 0.5, 1.0]}
+    assert times.ratio("a", "b") == 2.0
+    assert times["a"] / times["b"] == 4.0
+    times.samples = {"a": [2.0, 3.0], "b": [1.0, 1.0]}
+    assert times.ratio("a", "b") == 2.5  # an even count: the mean of the middle two
