@@ -118,10 +118,12 @@ OUT_VSLY = 8
 # Each axis: the spring force F_s (N) at the deflection the step ends with, then that deflection
 # (m; 0 where the step ended on the grip bound, whose force is not exactly the deflection's) and
 # the spring's c1, c2: the next step starts from that deflection and reuses the force where all
-# three match (two ``pow`` calls fewer per wheel and step, the same numbers; _held_force).
+# three match (two ``pow`` calls fewer per wheel and step, the same numbers; _held_force). Then
+# the spring rate held below SPRING_RATE_MIN_DEFLECTION and the c1, c2 it belongs to (a lateral
+# deflection of a wheel running straight stays below it: one ``pow`` fewer; _held_rate).
 OUT_SPRING_FX = 9
-OUT_SPRING_FY = 13
-N_OUTPUTS = 17
+OUT_SPRING_FY = 16
+N_OUTPUTS = 23
 
 #: Largest steady-state slip and slip angle the inverse curves return.
 SLIP_MAX = 1.0
@@ -160,6 +162,33 @@ def _held_force(f: float, c1: float, c2: float, out: np.ndarray, column: int) ->
     if f != 0.0 and f == out[column + 1] and c1 == out[column + 2] and c2 == out[column + 3]:
         return out[column]
     return spring_force(f, c1, c2)
+
+
+@njit(cache=True, inline="always")
+def spring_rates(
+    f_x: float, f_y: float, force_x: float, force_y: float, p: np.ndarray
+) -> tuple[float, float]:
+    """dF/df (N/m) of both springs at deflections ``f`` (m) carrying ``F_s`` (N)."""
+    return (
+        _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X]),
+        _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y]),
+    )
+
+
+@njit(cache=True, inline="always")
+def _held_rate(f: float, force: float, c1: float, c2: float, out: np.ndarray, column: int) -> float:
+    """:func:`_spring_rate` of ``f`` (m) carrying ``force`` (N); below the smallest deflection its
+    held value, the one ``out[column + 4]`` keeps for the ``c1``, ``c2`` after it (else computed
+    and kept there)."""
+    if abs(f) >= SPRING_RATE_MIN_DEFLECTION:
+        return c2 * force / f
+    if c1 == out[column + 5] and c2 == out[column + 6]:
+        return out[column + 4]
+    rate = c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
+    out[column + 4] = rate
+    out[column + 5] = c1
+    out[column + 6] = c2
+    return rate
 
 
 @njit(cache=True, inline="always")
@@ -263,22 +292,20 @@ def _spring_rate(deflection: float, force: float, c1: float, c2: float) -> float
 
 @njit(cache=True, _nrt=False)
 def _independent_sliding(
-    f_x: float,
-    f_y: float,
     force_x: float,
     force_y: float,
+    rate_x: float,
+    rate_y: float,
     speed: float,
     load: float,
     p: np.ndarray,
     table: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
-    """The ``independent`` form (the project's first) at deflections ``f`` (m) carrying the
-    spring forces ``F_s`` (N): ``v_sl`` parallel to ``F_s`` with magnitude ``V*S``,
+    """The ``independent`` form (the project's first) for the spring forces ``F_s`` (N) and
+    their rates ``dF/df`` (N/m): ``v_sl`` parallel to ``F_s`` with magnitude ``V*S``,
     ``S = sqrt(s_st(F_sx)^2 + tan(a_st(F_sy))^2)``; so ``v_sl = V*(S/|F_s|)*F_s``. Returns
     ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as :func:`sliding_velocity_jacobian`.
     """
-    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
-    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     slip, slip_slope = steady_slip_slope(force_x, load, p, table)
     angle, angle_slope = steady_slip_angle_slope(force_y, load, p, table)
     tan_angle = math.tan(angle)
@@ -328,16 +355,16 @@ def _ellipse_curves(
 
 @njit(cache=True, inline="always")
 def _ellipse_sliding(
-    f_x: float,
-    f_y: float,
     force_x: float,
     force_y: float,
+    rate_x: float,
+    rate_y: float,
     speed: float,
     load: float,
     p: np.ndarray,
     table: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
-    """The ``ellipse`` form at deflections ``f`` (m) carrying the spring forces ``F_s`` (N):
+    """The ``ellipse`` form for the spring forces ``F_s`` (N) and their rates ``dF/df`` (N/m):
     ``v_sl = V*S*F_s/|F_s|`` with ``S = c_x^2*S_x(rho) + c_y^2*S_y(rho)``,
     utilisation ``rho = |(u_x, u_y)|``, ``u = (F_sx/(mu_x F_z), F_sy/(mu_y F_z))``, direction
     ``c = u/rho``. Returns ``(v_x, v_y, j_xx, j_xy, j_yx, j_yy)`` as
@@ -349,8 +376,6 @@ def _ellipse_sliding(
     """
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
-    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     force = math.sqrt(force_x * force_x + force_y * force_y)
     if force <= 1e-9:
         # F_s -> 0: v_sl -> 0; along either axis the Jacobian tends to the pure-slip slope.
@@ -444,16 +469,16 @@ def _sign(value: float) -> float:
 
 @njit(cache=True, _nrt=False)
 def _paper_sliding(
-    f_x: float,
-    f_y: float,
     force_x: float,
     force_y: float,
+    rate_x: float,
+    rate_y: float,
     speed: float,
     load: float,
     p: np.ndarray,
     table: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
-    """The ``paper`` form at deflections ``f`` (m) carrying the spring forces ``F_s`` (N),
+    """The ``paper`` form for the spring forces ``F_s`` (N) and their rates ``dF/df`` (N/m),
     eqs. 4-7 as printed: ``v_sl_x = V*(s_st + tan(a_st)/tan(delta))``,
     ``v_sl_y = V*(tan(a_st) + |s_st|*F_y/|F_x|)`` with ``tan(delta) = F_y/F_x`` (signed
     ``s_st``, ``a_st``). Both are ``v_sl = V*G*F_s``, ``G = g_x(|F_sx|) + g_y(|F_sy|)``,
@@ -464,8 +489,6 @@ def _paper_sliding(
     """
     if speed <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    rate_x = _spring_rate(f_x, force_x, p[P_C1X], p[P_C2X])
-    rate_y = _spring_rate(f_y, force_y, p[P_C1Y], p[P_C2Y])
     g_x, dg_x = _secant_slip(force_x, load, p, table)
     g_y, dg_y = _secant_tan_angle(force_y, load, p, table)
     gain = g_x + g_y
@@ -491,27 +514,29 @@ def sliding_velocity_jacobian(
     spring force ``F_s`` and has ``v_sl = 0`` at standstill.
     """
     force_x, force_y = spring_forces(f_x, f_y, p)
-    return _sliding_at(f_x, f_y, force_x, force_y, speed, load, p, table)
+    rate_x, rate_y = spring_rates(f_x, f_y, force_x, force_y, p)
+    return _sliding_at(force_x, force_y, rate_x, rate_y, speed, load, p, table)
 
 
 @njit(cache=True, inline="always")
 def _sliding_at(
-    f_x: float,
-    f_y: float,
     force_x: float,
     force_y: float,
+    rate_x: float,
+    rate_y: float,
     speed: float,
     load: float,
     p: np.ndarray,
     table: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
-    """:func:`sliding_velocity_jacobian` with the spring forces ``F_s`` (N) of ``f`` given."""
+    """:func:`sliding_velocity_jacobian` from the spring forces ``F_s`` (N) of the deflections and
+    their rates ``dF/df`` (N/m)."""
     form = p[P_COMBINED_SLIP]
     if form == COMBINED_ELLIPSE:
-        return _ellipse_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
+        return _ellipse_sliding(force_x, force_y, rate_x, rate_y, speed, load, p, table)
     if form == COMBINED_PAPER:
-        return _paper_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
-    return _independent_sliding(f_x, f_y, force_x, force_y, speed, load, p, table)
+        return _paper_sliding(force_x, force_y, rate_x, rate_y, speed, load, p, table)
+    return _independent_sliding(force_x, force_y, rate_x, rate_y, speed, load, p, table)
 
 
 @njit(cache=True, inline="always")
@@ -653,8 +678,10 @@ def wheel_step(
     c1x, c2x, c1y, c2y = p[P_C1X], p[P_C2X], p[P_C1Y], p[P_C2Y]
     old_x = _held_force(f_x, c1x, c2x, out, OUT_SPRING_FX)
     old_y = _held_force(f_y, c1y, c2y, out, OUT_SPRING_FY)
+    stiffness_x = _held_rate(f_x, old_x, c1x, c2x, out, OUT_SPRING_FX)
+    stiffness_y = _held_rate(f_y, old_y, c1y, c2y, out, OUT_SPRING_FY)
     vsl_x, vsl_y, j_xx, j_xy, j_yx, j_yy = _sliding_at(
-        f_x, f_y, old_x, old_y, speed, grip_load, p, table
+        old_x, old_y, stiffness_x, stiffness_y, speed, grip_load, p, table
     )
     rate_x = drive_x - vsl_x
     rate_y = drive_y - vsl_y

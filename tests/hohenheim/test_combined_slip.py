@@ -121,11 +121,11 @@ def test_every_declared_form_runs_in_the_kernel():
         name: kernel.sliding_velocity_jacobian(f_x, f_y, speed, LOAD, row, table)
         for name, row in rows.items()
     }
+    springs = kernel.spring_forces(f_x, f_y, p)  # N
+    springs += kernel.spring_rates(f_x, f_y, *springs, p)  # N/m
     with kernel.plain_python():  # each form's own function, interpreted
         own = {
-            form.name: getattr(kernel, form.sliding)(
-                f_x, f_y, *kernel.spring_forces(f_x, f_y, p), speed, LOAD, rows[form.name], table
-            )
+            form.name: getattr(kernel, form.sliding)(*springs, speed, LOAD, rows[form.name], table)
             for form in combined_slip.FORMS
         }
     for name, result in switched.items():
