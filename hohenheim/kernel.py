@@ -177,17 +177,17 @@ def spring_rates(
 
 @njit(cache=True, inline="always")
 def _held_rate(f: float, force: float, c1: float, c2: float, out: np.ndarray, column: int) -> float:
-    """:func:`_spring_rate` of ``f`` (m) carrying ``force`` (N); below the smallest deflection its
-    held value, the one ``out[column + 4]`` keeps for the ``c1``, ``c2`` after it (else computed
-    and kept there)."""
-    if abs(f) >= SPRING_RATE_MIN_DEFLECTION:
-        return c2 * force / f
-    if c1 == out[column + 5] and c2 == out[column + 6]:
+    """:func:`_spring_rate` of ``f`` (m) carrying ``force`` (N); below the smallest deflection,
+    where it depends on ``c1``, ``c2`` alone, the value ``out[column + 4]`` keeps for the
+    ``c1``, ``c2`` after it (else computed and kept there)."""
+    held = abs(f) < SPRING_RATE_MIN_DEFLECTION
+    if held and c1 == out[column + 5] and c2 == out[column + 6]:
         return out[column + 4]
-    rate = c2 * c1 * SPRING_RATE_MIN_DEFLECTION ** (c2 - 1.0)
-    out[column + 4] = rate
-    out[column + 5] = c1
-    out[column + 6] = c2
+    rate = _spring_rate(f, force, c1, c2)
+    if held:
+        out[column + 4] = rate
+        out[column + 5] = c1
+        out[column + 6] = c2
     return rate
 
 
@@ -594,8 +594,6 @@ def _on_grip_bound(
 
 @njit(cache=True, inline="always")
 def _limited_deflections(
-    f_x: float,
-    f_y: float,
     old_x: float,
     old_y: float,
     new_x: float,
@@ -615,8 +613,8 @@ def _limited_deflections(
     along the sliding velocity: along the kinematic drive ``u`` when the demand exceeds the
     grip (the old force was within the bounds), along the old spring force when the grip
     shrank under it (a falling wheel load; the deflection relaxes). ``old_x``, ``old_y``: the
-    spring forces (N) of the old deflections ``f``. The last value returned says whether the
-    forces are those of the deflections returned exactly (not limited).
+    spring forces (N) of the old deflections. The last value returned says whether the forces
+    are those of the deflections returned exactly (not limited).
     """
     force_x, force_y = spring_forces(new_x, new_y, p)
     scale = grip_scale(force_x, force_y, limit_x, limit_y, ellipse)
@@ -690,8 +688,6 @@ def wheel_step(
     vsl_x += j_xx * delta_x + j_xy * delta_y
     vsl_y += j_yx * delta_x + j_yy * delta_y
     new_x, new_y, spring_x, spring_y, exact = _limited_deflections(
-        f_x,
-        f_y,
         old_x,
         old_y,
         f_x + delta_x,

@@ -28,8 +28,8 @@ leave the processor's cache: read together, they come back in fewer lines); then
 nodes (Pa) and the values ``[pressure][load]``) and one per wheel (``wheels[N, :]``, columns
 ``W_*``: its entries, the ``c_z`` and ``d_z`` entries, the load range all its tables cover
 (N), the current pressure (Pa), the time spent outside that range (s), whether its tables
-share one load axis). Two arrays, not a dozen: every array a compiled function touches costs
-reference counting per call. ``programme[N, P, 2]``
+share one load axis). Two arrays, not a dozen, so the hooks take few arguments.
+``programme[N, P, 2]``
 and ``programme_n[N]``: each wheel's pressure over time, ``(t_s, Pa)`` points, linear between
 them and held beyond. The pressure axis is interpolated only when the pressure changes (the
 load row, its flatness and segment slopes then); the load axis every step, but an entry constant

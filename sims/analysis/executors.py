@@ -214,7 +214,8 @@ class DaskExecutor:
         from distributed import KilledWorker, as_completed
 
         futures = {self.client.submit(fn, *task, pure=False): task for task in tasks}
-        _call_once([meanwhile] if meanwhile is not None else [])
+        if meanwhile is not None:
+            meanwhile()
         for future in as_completed(futures):
             try:
                 result = future.result()
