@@ -110,7 +110,7 @@ OUT_FX = 0  # N
 OUT_FY = 1  # N
 OUT_M_ROLL = 2  # N m, rolling-resistance moment about the axle
 OUT_SLIP = 3  # (r*omega - v_x)/V
-OUT_SLIP_ANGLE = 4  # rad, atan(-v_y/|v_x|)
+OUT_SLIP_ANGLE = 4  # rad, atan(-v_y/|v_x|): written by step_wheels, not by wheel_step (slip_angle)
 OUT_DFX = 5  # m/s, deflection rates
 OUT_DFY = 6
 OUT_VSLX = 7  # m/s, sliding velocity of the tread
@@ -660,7 +660,9 @@ def wheel_step(
     dt: float,
     out: np.ndarray,
 ) -> None:
-    """Advance one wheel's deflections ``state`` by ``dt`` (s) and write its outputs ``out``."""
+    """Advance one wheel's deflections ``state`` by ``dt`` (s) and write its outputs ``out``,
+    all but ``OUT_SLIP_ANGLE``: the step does not need it, and its ``atan2`` was about 1 % of
+    the coupled step, so the callers work it out (:func:`slip_angle`) only where they read it."""
     surface_speed = p[P_ROLLING_RADIUS] * omega
     speed = max(abs(surface_speed), abs(v_x))
     drive_x = surface_speed - v_x
@@ -716,13 +718,19 @@ def wheel_step(
         * math.tanh(surface_speed / ROLLING_RESISTANCE_FADE_SPEED)
     )
     out[OUT_SLIP] = drive_x / speed if speed > 0.0 else 0.0
-    out[OUT_SLIP_ANGLE] = math.atan2(-v_y, abs(v_x))
     out[OUT_DFX] = rate_x
     out[OUT_DFY] = rate_y
     out[OUT_VSLX] = vsl_x
     out[OUT_VSLY] = vsl_y
     _hold_force(new_x, spring_x, c1x, c2x, exact, out, OUT_SPRING_FX)
     _hold_force(new_y, spring_y, c1y, c2y, exact, out, OUT_SPRING_FY)
+
+
+@njit(cache=True, inline="always")
+def slip_angle(v_x: float, v_y: float) -> float:
+    """The slip angle (rad) of a hub moving at ``(v_x, v_y)`` (m/s, ISO 8855 wheel axes):
+    ``atan(-v_y/|v_x|)``, +-pi/2 moving sideways (``atan2``)."""
+    return math.atan2(-v_y, abs(v_x))
 
 
 @njit(cache=True, inline="always")
@@ -750,6 +758,7 @@ def step_wheels(
             dt,
             out[i],
         )
+        out[i, OUT_SLIP_ANGLE] = slip_angle(inputs[i, IN_VX], inputs[i, IN_VY])
 
 
 @njit(cache=True, inline="always")

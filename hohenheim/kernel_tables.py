@@ -569,3 +569,4 @@ def step_wheels(
             dt,
             out[i],
         )
+        out[i, k.OUT_SLIP_ANGLE] = k.slip_angle(inputs[i, k.IN_VX], inputs[i, k.IN_VY])

@@ -552,7 +552,7 @@ def _soil_loop(
         )
         row = out[i]
         row[0], row[1] = kernel_out[k.OUT_FX], kernel_out[k.OUT_FY]
-        row[2], row[3] = kernel_out[k.OUT_SLIP], kernel_out[k.OUT_SLIP_ANGLE]
+        row[2], row[3] = kernel_out[k.OUT_SLIP], k.slip_angle(v_x, v_y)
         row[4], row[5] = state[k.S_FX], state[k.S_FY]
         row[6], row[7] = kernel_out[k.OUT_VSLX], kernel_out[k.OUT_VSLY]
         row[8] = soil_out[sl.SO_GROSS_TRACTION]

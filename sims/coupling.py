@@ -156,7 +156,7 @@ WO_FX = 0  # N, longitudinal force in the wheel ground frame
 WO_FY = 1  # N, lateral
 WO_FZ = 2  # N, wheel load (along the terrain normal)
 WO_SLIP = 3
-WO_SLIP_ANGLE = 4  # rad
+WO_SLIP_ANGLE = 4  # rad: not written by the step; wheel_value works it out where read
 WO_OMEGA = 5  # rad/s, absolute spin rate
 WO_DEFL_Z = 6  # m, radial deflection
 WO_DEFL_X = 7  # m, tyre deflection states
@@ -183,6 +183,18 @@ WHEEL_STATES = tk.N_STATES + 1
 #: torques (N m) of the spin joints (order of WHEELS) last commanded.
 DS_BRAKE = drv.DS_SPEED_INTEGRAL + 1
 DRIVER_STATES = DS_BRAKE + WHEELS_PER_TRACTOR
+
+
+@njit(cache=True, inline="always")
+def wheel_value(wheel_out: np.ndarray, wheel: int, column: int) -> float:
+    """Per-wheel output ``column`` (``WO_*``) of ``wheel`` after the last step: the slip angle
+    (rad) worked out from the hub velocities (:func:`hohenheim.kernel.slip_angle`, the kernel's
+    own; the step leaves it, as its ``atan2`` matters only where it is read), the others as
+    the step wrote them."""
+    if column == WO_SLIP_ANGLE:
+        return tk.slip_angle(wheel_out[wheel, WO_VX], wheel_out[wheel, WO_VY])
+    return wheel_out[wheel, column]
+
 
 #: Which per-wheel output (``WO_*``) fills each recorded wheel quantity
 #: (:data:`sims.columns.WHEEL_QUANTITIES`, then :data:`sims.columns.SOIL_QUANTITIES` on soil).
@@ -528,7 +540,6 @@ def tyre_forces(
         wo[WO_FY] = fy
         wo[WO_FZ] = load
         wo[WO_SLIP] = out[tk.OUT_SLIP]
-        wo[WO_SLIP_ANGLE] = out[tk.OUT_SLIP_ANGLE]
         wo[WO_OMEGA] = omega
         wo[WO_DEFL_Z] = radial
         wo[WO_DEFL_X] = tyre_state[w, tk.S_FX]
@@ -948,7 +959,7 @@ def record_row(
         first = lay[TL_FIRST_WHEEL]
         for j in range(WHEELS_PER_TRACTOR):
             for q in range(nq):
-                r[N_BASE + j * nq + q] = wheel_out[first + j, wheel_columns[q]]
+                r[N_BASE + j * nq + q] = wheel_value(wheel_out, first + j, wheel_columns[q])
 
 
 @njit(cache=True, inline="always")

@@ -844,7 +844,7 @@ class Tractor:
         return WheelState(
             force=o[[cp.WO_FX, cp.WO_FY, cp.WO_FZ]].copy(),
             slip=float(o[cp.WO_SLIP]),
-            slip_angle=float(o[cp.WO_SLIP_ANGLE]),
+            slip_angle=float(tk.slip_angle(o[cp.WO_VX], o[cp.WO_VY])),
             omega=float(o[cp.WO_OMEGA]),
             radial_deflection=float(o[cp.WO_DEFL_Z]),
             deflection=o[[cp.WO_DEFL_X, cp.WO_DEFL_Y]].copy(),

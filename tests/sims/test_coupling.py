@@ -122,6 +122,31 @@ def test_xfrc_applied_equals_the_tyre_force_at_the_contact_point(terrain, steer)
         assert abs(sim.wheel("fl").force[1]) > 500.0
 
 
+def test_slip_angle_read_out_and_recorded_is_that_of_the_hub_velocity() -> None:
+    """The step leaves the slip angle to its readers (``cp.wheel_value``): the read-out and
+    the recorded column are ``atan(-v_y/|v_x|)`` of the hub velocity MuJoCo gives, in the
+    wheel's ground frame, on every wheel of a tractor steered left; the front wheels' is then
+    positive, as their lateral force (ISO 8855)."""
+    base = TractorSetup.standard(4.0)
+    driver = replace(base.driver, steer="step", steer_time=0.2, steer_angle=math.radians(8.0))
+    sim = Simulation([replace(base, driver=driver)])
+    sim.run(1.5)
+    recorded = sim.run(sim.dt).tractor(0)  # one step: the row and the read-outs agree
+    m, d = sim.model, sim.data
+    velocity = np.zeros(6)
+    for j, w in enumerate(WHEELS):
+        body = int(sim.indices[0].body_ids[j])
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
+        e_x, e_y = _wheel_frame(d.xmat[body].reshape(3, 3)[:, 1], np.array([0.0, 0.0, 1.0]))
+        v_x, v_y = velocity[3:] @ e_x, velocity[3:] @ e_y
+        expected = math.atan(-v_y / abs(v_x))
+        state = sim.wheel(w)
+        assert state.slip_angle == pytest.approx(expected, abs=1e-9)
+        assert recorded[f"slip_angle_{w}"][-1] == state.slip_angle
+        if w in ("fl", "fr"):
+            assert state.slip_angle > 0.005 and state.force[1] > 0.0
+
+
 # --------------------------------------------------------- states in MjData
 @pytest.fixture(scope="module")
 def braking():
