@@ -7,7 +7,7 @@ Side by side in one run (issue 14):
   Parquet) against the same run with recording off (no sinks at all) and with the summary's
   measures only (no time series), interleaved, best of the repeats;
 - peak memory (``ru_maxrss`` of a fresh process) of ``tractor-sim run`` over 60 s and 3600 s,
-  CSV and Parquet (whose end converts the whole run's stream);
+  CSV and Parquet (whose file is written aside a row group at a time as the run goes);
 - CSV and Parquet of one run against the values in memory;
 - a run killed with SIGKILL once it reports 30 s simulated: what its file holds.
 """

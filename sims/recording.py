@@ -9,12 +9,17 @@ formats are declared once, in :data:`FORMATS` (name -> :class:`Format`):
   values as ``%.9g`` (:mod:`sims.csv_text`); each chunk is appended and flushed whole.
 - Parquet (``format="parquet"`` or a ``.parquet`` file name): the unit of every column in its
   field metadata (``unit``), values bitwise. The chunks stream as an Arrow IPC stream (readable
-  up to its last finished chunk) and become Parquet, batch by batch (flat memory), at the end.
+  up to its last finished chunk) and, beside it, into the Parquet file itself, written aside
+  (``.NAME.building``) a row group at a time as the rows come (flat memory): at the end only
+  its last row group and footer are left to write, and it is renamed into place. Where the
+  two streams might differ (an interrupted write), the file aside is dropped and the stream
+  converted whole at the end instead.
 
 Whatever the format, the rows stream into ``NAME.partial`` while the run goes and ``NAME``
-appears only when the writer is closed (renamed or converted whole): a file under its own name
-is always finished. A killed run leaves only the ``.partial`` file (its torn last line or batch
-is dropped when read back).
+appears only when the writer is closed (renamed): a file under its own name is always
+finished. A killed run leaves the ``.partial`` file, whose torn last line or batch is dropped
+when read back (and a Parquet run its hidden file aside, which the next writer of that name
+removes).
 
 :meth:`Recording.load` reads either back (also a ``.partial``) and says whether the run
 finished, from one source: ``complete`` is True only for a finished file whose run summary
@@ -43,10 +48,12 @@ from sims.errors import UserError
 from sims.outputs import atomic_path
 
 PARTIAL_SUFFIX = ".partial"
+#: The suffix of the Parquet file written aside while a run streams (hidden: a dot before).
+BUILDING_SUFFIX = ".building"
 SUMMARY_NAME = "summary.json"
 #: The summary's key naming the recording it describes.
 RECORDING_KEY = "recording"
-#: Rows per Parquet row group when a partial file is converted.
+#: Rows per Parquet row group (at least; the rest at the end), written aside or converted.
 ROW_GROUP_ROWS = 65536
 
 #: Columns, units and rows ``[n, columns]`` read from a file.
@@ -65,10 +72,18 @@ def _pyarrow():
     return pa
 
 
-class _CsvStream:
-    """CSV rows into an open file: the header, then a ``%.9g`` line per row."""
+def building_path(path: Path) -> Path:
+    """Where the Parquet file ``path`` is written aside while its run streams."""
+    return path.with_name("." + path.name + BUILDING_SUFFIX)
 
-    def __init__(self, file: BinaryIO, columns: tuple[str, ...], units: dict[str, str]) -> None:
+
+class _CsvStream:
+    """CSV rows into an open file: the header, then a ``%.9g`` line per row (``path``, the
+    file the rows become, is not needed: the partial file is renamed)."""
+
+    def __init__(
+        self, file: BinaryIO, columns: tuple[str, ...], units: dict[str, str], path: Path
+    ) -> None:
         self._file = file
         file.write((",".join(columns) + "\n").encode())
 
@@ -81,10 +96,44 @@ class _CsvStream:
         """Nothing to end: a CSV file is whole after its last line."""
 
 
-class _ArrowStream:
-    """Record batches into an open file (Arrow IPC stream), each column's unit in its field."""
+class _RowGroups:
+    """Record batches into a Parquet file, a row group of at least ``ROW_GROUP_ROWS`` rows (or
+    the rest, at the end) at a time, as :func:`_convert_partial` writes them."""
 
-    def __init__(self, file: BinaryIO, columns: tuple[str, ...], units: dict[str, str]) -> None:
+    def __init__(self, where: Any, schema: Any) -> None:
+        import pyarrow.parquet as pq
+
+        self._schema = schema
+        # No dictionary encoding: measured signals rarely repeat, and it costs 5 times the time.
+        self._out = pq.ParquetWriter(where, schema, use_dictionary=False)
+        self._pending: list[Any] = []
+        self._count = 0
+
+    def add(self, batch: Any) -> None:
+        self._pending.append(batch)
+        self._count += batch.num_rows
+        if self._count >= ROW_GROUP_ROWS:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._pending:
+            pa = _pyarrow()
+            self._out.write_table(pa.Table.from_batches(self._pending, schema=self._schema))
+            self._pending, self._count = [], 0
+
+    def close(self) -> None:
+        """The last row group and the footer."""
+        self._flush()
+        self._out.close()
+
+
+class _ArrowStream:
+    """Record batches into an open file (Arrow IPC stream), each column's unit in its field,
+    and the same batches into the Parquet file aside (:func:`building_path` of ``path``)."""
+
+    def __init__(
+        self, file: BinaryIO, columns: tuple[str, ...], units: dict[str, str], path: Path
+    ) -> None:
         pa = _pyarrow()
         self._schema = pa.schema(
             [pa.field(c, pa.float64(), metadata={"unit": units.get(c, "")}) for c in columns],
@@ -94,15 +143,33 @@ class _ArrowStream:
         # An empty batch puts the schema on disk now (the stream writes it lazily otherwise).
         empty = [pa.array([], pa.float64()) for _ in columns]
         self._stream.write_batch(pa.record_batch(empty, schema=self._schema))
+        self._building = building_path(path)
+        self._aside: _RowGroups | None = _RowGroups(str(self._building), self._schema)
+        self._same = True  # the file aside holds exactly the stream's batches
 
     def write(self, rows: np.ndarray) -> None:
         pa = _pyarrow()
         columns = np.ascontiguousarray(rows.T)  # one copy; each column a view of it
         arrays = [pa.array(column) for column in columns]
-        self._stream.write_batch(pa.record_batch(arrays, schema=self._schema))
+        batch = pa.record_batch(arrays, schema=self._schema)
+        self._same = False  # until both have the batch (a Ctrl-C between leaves it False)
+        self._stream.write_batch(batch)
+        if self._aside is not None:
+            self._aside.add(batch)
+        self._same = True
 
     def finish(self) -> None:
         self._stream.close()
+        aside, self._aside = self._aside, None
+        if aside is None:
+            return
+        try:
+            aside.close()
+        except BaseException:
+            self._building.unlink(missing_ok=True)  # publishing converts the stream instead
+            raise
+        if not self._same:
+            self._building.unlink(missing_ok=True)
 
 
 def _rename(partial: Path, path: Path) -> None:
@@ -121,7 +188,7 @@ class Format:
     most bytes one value takes in it (to say a run's size before it starts)."""
 
     name: str
-    stream: Callable[[BinaryIO, tuple[str, ...], dict[str, str]], Any]
+    stream: Callable[[BinaryIO, tuple[str, ...], dict[str, str], Path], Any]
     publish: Callable[[Path, Path], None]
     read: Callable[[Path], Table]
     read_partial: Callable[[Path], Table]
@@ -293,12 +360,13 @@ class RecordingWriter:
         self.partial = self.path.with_name(self.path.name + PARTIAL_SUFFIX)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.path.unlink(missing_ok=True)  # a stale file would pass for this run's
+        building_path(self.path).unlink(missing_ok=True)  # a killed run's Parquet aside
         # The partial file appears with its header (renamed into place), so a kill at any
         # moment leaves either no partial file or one that reads back.
         with atomic_path(self.partial) as aside:
             self._file = aside.open("wb")
             try:
-                self._stream = self.kind.stream(self._file, self.columns, self.units)
+                self._stream = self.kind.stream(self._file, self.columns, self.units, self.path)
                 self._file.flush()
             except BaseException:
                 self._file.close()
@@ -357,8 +425,8 @@ class RecordingWriter:
                 raise self._write_error(err) from None
 
     def publish(self) -> None:
-        """Finish the partial file and make it ``path`` (CSV: renamed; Parquet: converted
-        whole, then the partial removed)."""
+        """Finish the partial file and make it ``path`` (CSV: renamed; Parquet: the file written
+        aside renamed, or the stream converted where it was dropped; the partial removed)."""
         self.finish()
         if not self.published:
             self.kind.publish(self.partial, self.path)
@@ -376,6 +444,7 @@ class RecordingWriter:
             self.publish()
         else:
             self.finish()
+            building_path(self.path).unlink(missing_ok=True)  # the partial file is what stays
 
 
 def open_writer(
@@ -402,7 +471,8 @@ def spare_core() -> bool:
 def recording_names(stem: str = "timeseries") -> list[str]:
     """Every file name a recording ``stem`` may have: each format's, and their partial files."""
     names = [stem + f.suffix for f in FORMATS.values()]
-    return names + [name + PARTIAL_SUFFIX for name in names]
+    aside = [building_path(Path(stem + FORMATS["parquet"].suffix)).name]
+    return names + [name + PARTIAL_SUFFIX for name in names] + aside
 
 
 # ------------------------------------------------------------------------- reading
@@ -468,29 +538,34 @@ def _read_partial(path: Path) -> Table:
     return tuple(table.schema.names), _units_of(table.schema), _table_rows(table)
 
 
+def _publish_parquet(partial: Path, path: Path) -> None:
+    """The Parquet file written aside as the run streamed, renamed to ``path``, and the partial
+    stream removed; where there is none (its writer dropped it), the stream converted."""
+    building = building_path(path)
+    if not building.exists():
+        _convert_partial(partial, path)
+        return
+    try:
+        os.replace(building, path)
+    except OSError as err:
+        raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
+    partial.unlink()
+
+
 def _convert_partial(partial: Path, path: Path) -> None:
     """The partial stream to a Parquet file, a row group at a time, written aside and renamed;
     a torn last batch (Ctrl-C while it was written) is dropped. The partial is then removed.
     Read through the file, not memory-mapped: a mapping's pages count in the process's peak
     memory, which then grew with the run (300 s: 319 MB instead of 278 MB)."""
     pa = _pyarrow()
-    import pyarrow.parquet as pq
-
     with partial.open("rb") as f, atomic_path(path) as temporary:
         reader = pa.ipc.open_stream(f)
-        schema = reader.schema
-        # No dictionary encoding: measured signals rarely repeat, and it costs 5 times the time.
-        with pq.ParquetWriter(temporary, schema, use_dictionary=False) as out:
-            pending: list[Any] = []
-            count = 0
+        groups = _RowGroups(str(temporary), reader.schema)
+        try:
             for batch in _whole_batches(reader):
-                pending.append(batch)
-                count += batch.num_rows
-                if count >= ROW_GROUP_ROWS:
-                    out.write_table(pa.Table.from_batches(pending, schema=schema))
-                    pending, count = [], 0
-            if pending:
-                out.write_table(pa.Table.from_batches(pending, schema=schema))
+                groups.add(batch)
+        finally:
+            groups.close()
     partial.unlink()
 
 
@@ -499,5 +574,5 @@ FORMATS: dict[str, Format] = {
     # CSV: "%.9g" is at most 16 characters ("-1.23456789e-100"), and a comma or newline.
     "csv": Format("csv", _CsvStream, _rename, _read_csv, _read_csv, 17),
     # Parquet: float64, no compression assumed (the bound, not the typical size).
-    "parquet": Format("parquet", _ArrowStream, _convert_partial, _read_parquet, _read_partial, 8),
+    "parquet": Format("parquet", _ArrowStream, _publish_parquet, _read_parquet, _read_partial, 8),
 }

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sims import recording
 from sims.analysis.comfort import weighting_magnitude
 from sims.analysis.metrics import RunMeasures, point_metrics, run_summary
 from sims.cli import main
@@ -134,6 +135,98 @@ def test_a_background_writer_writes_the_same_file_as_one_in_the_caller(tmp_path,
         paths.append(path)
     assert writer.rows == 1500
     assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+# ------------------------------------------- Parquet written aside as the run goes
+def _chunks(n: int, rows: int = 300, columns: int = 3) -> list[np.ndarray]:
+    rng = np.random.default_rng(7)
+    return [rng.normal(size=(rows, columns)) for _ in range(n)]
+
+
+def _stream(path: Path, chunks: list[np.ndarray], background: bool = False):
+    writer = open_writer(path, ("t", "x", "y"), {"t": "s"}, background=background)
+    for rows in chunks:
+        writer.write(rows)
+    return writer
+
+
+def test_parquet_is_written_aside_a_row_group_at_a_time_and_equals_the_converted_stream(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """While the rows stream, the Parquet file grows aside, a row group at a time; published,
+    it is byte for byte the file a conversion of the partial stream at the end gives (the
+    path taken where there is no file aside), and nothing else is left beside it."""
+    monkeypatch.setattr(recording, "ROW_GROUP_ROWS", 1000)
+    chunks = _chunks(12)  # 3600 rows: three row groups of 1200, and no rest
+    aside_path = tmp_path / "aside" / "timeseries.parquet"
+    writer = _stream(aside_path, chunks[:4])
+    building = recording.building_path(aside_path)
+    group = 1200 * 3 * 8  # bytes of the values of one row group (random: they do not shrink)
+    first = building.stat().st_size
+    assert group < first < 1.5 * group  # the first row group is on disk, not the footer yet
+    for rows in chunks[4:8]:
+        writer.write(rows)
+    assert group < building.stat().st_size - first < 1.5 * group  # and the second
+    for rows in chunks[8:]:
+        writer.write(rows)
+    writer.close()
+    converted_path = tmp_path / "converted" / "timeseries.parquet"
+    writer = _stream(converted_path, chunks)
+    writer.finish()
+    recording.building_path(converted_path).unlink()  # as where the aside was dropped
+    writer.publish()
+    assert aside_path.read_bytes() == converted_path.read_bytes()
+    for folder in (aside_path.parent, converted_path.parent):
+        assert [p.name for p in folder.iterdir()] == ["timeseries.parquet"]
+    import pyarrow.parquet as pq
+
+    assert pq.ParquetFile(aside_path).metadata.num_row_groups == 3
+    rec = Recording.load(aside_path)
+    np.testing.assert_array_equal(rec.data[:, 0, :], np.concatenate(chunks))
+    assert rec.units["t"] == "s"
+
+
+def test_a_write_interrupted_between_the_two_parquet_streams_publishes_the_stream(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C after a batch reached the partial stream but not the file aside: the two differ,
+    so the file aside is dropped and the published file is the stream's, that batch too."""
+    path = tmp_path / "timeseries.parquet"
+    writer = _stream(path, _chunks(2))
+    add = recording._RowGroups.add
+
+    def interrupted(self: object, batch: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(recording._RowGroups, "add", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        writer.write(np.full((5, 3), 9.0))
+    monkeypatch.setattr(recording._RowGroups, "add", add)
+    writer.finish()
+    assert not recording.building_path(path).exists()
+    writer.publish()
+    rec = Recording.load(path)
+    assert len(rec) == 605 and rec.data[-1, 0, 0] == 9.0
+
+
+def test_a_killed_parquet_run_s_file_aside_goes_with_the_next_run_and_an_error_leaves_none(
+    tmp_path: Path,
+) -> None:
+    """A killed run leaves its file aside (hidden, beside the partial stream): the next writer
+    of that path removes it, and ``tractor-sim run`` counts it among the recording's names. A
+    writer left with an error keeps only the partial stream, which reads back."""
+    path = tmp_path / "timeseries.parquet"
+    building = recording.building_path(path)
+    assert building.name.startswith(".") and building.name in recording.recording_names()
+    killed = _stream(path, _chunks(1))
+    assert building.exists()
+    killed._file.close()  # as a kill: nothing finished
+    with pytest.raises(RuntimeError), _stream(path, _chunks(2)):
+        assert building.exists()  # this writer's own
+        raise RuntimeError("the run failed")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["timeseries.parquet.partial"]
+    with pytest.warns(IncompleteRunWarning):
+        assert len(Recording.load(path)) == 600
 
 
 # ------------------------------------------------------------------ crash safety
