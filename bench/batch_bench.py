@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import tempfile
@@ -54,7 +53,7 @@ def run() -> list[Goal]:
     )
     goals = ratio_goals(times, f"{BATCH} tractors", 1.3, 1.02)
 
-    jobs = os.cpu_count() or 1
+    jobs = cores()  # the cores the floor below divides by
     points = grid(parse_speeds(SPEEDS), [])
     overrides = ["duration_s=30", "settle_s=5"]
     walls: dict[str, list[float]] = {"cold": [], "warm": [], "command": []}

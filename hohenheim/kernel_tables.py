@@ -552,21 +552,10 @@ def step_wheels(
 ) -> None:
     """:func:`hohenheim.kernel.step_wheels` with each wheel's tabulated parameters first
     interpolated at its input wheel load (``inputs[:, IN_FZ]``, N); ``bank`` from
-    :meth:`OperatingTables.bundle`."""
+    :meth:`OperatingTables.bundle`. (A wheel's parameters depend on its own inputs only, so
+    all are interpolated first, then all stepped.)"""
     entries, wheels = bank[0], bank[1]
     for i in range(params.shape[0]):
         if tabulated(wheels, i):
             at_load(entries, wheels, i, params[i], max(inputs[i, k.IN_FZ], 0.0), dt)
-        k.wheel_step(
-            params[i],
-            tables[i],
-            inputs[i, k.IN_VX],
-            inputs[i, k.IN_VY],
-            inputs[i, k.IN_OMEGA],
-            inputs[i, k.IN_FZ],
-            inputs[i, k.IN_FRICTION],
-            state[i],
-            dt,
-            out[i],
-        )
-        out[i, k.OUT_SLIP_ANGLE] = k.slip_angle(inputs[i, k.IN_VX], inputs[i, k.IN_VY])
+    k.step_wheels(params, tables, inputs, state, dt, out)

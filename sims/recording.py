@@ -95,6 +95,9 @@ class _CsvStream:
     def finish(self) -> None:
         """Nothing to end: a CSV file is whole after its last line."""
 
+    def discard(self) -> None:
+        """Nothing beside the partial file to remove."""
+
 
 class _RowGroups:
     """Record batches into a Parquet file, a row group of at least ``ROW_GROUP_ROWS`` rows (or
@@ -144,7 +147,7 @@ class _ArrowStream:
         empty = [pa.array([], pa.float64()) for _ in columns]
         self._stream.write_batch(pa.record_batch(empty, schema=self._schema))
         self._building = building_path(path)
-        self._aside: _RowGroups | None = _RowGroups(str(self._building), self._schema)
+        self._aside = _RowGroups(str(self._building), self._schema)  # a stale one overwritten
         self._same = True  # the file aside holds exactly the stream's batches
 
     def write(self, rows: np.ndarray) -> None:
@@ -154,26 +157,29 @@ class _ArrowStream:
         batch = pa.record_batch(arrays, schema=self._schema)
         self._same = False  # until both have the batch (a Ctrl-C between leaves it False)
         self._stream.write_batch(batch)
-        if self._aside is not None:
-            self._aside.add(batch)
+        self._aside.add(batch)
         self._same = True
 
     def finish(self) -> None:
+        """Both ended (called once); the file aside dropped where it may differ from the
+        stream, which publishing then converts instead."""
         self._stream.close()
-        aside, self._aside = self._aside, None
-        if aside is None:
-            return
         try:
-            aside.close()
+            self._aside.close()
         except BaseException:
-            self._building.unlink(missing_ok=True)  # publishing converts the stream instead
+            self.discard()
             raise
         if not self._same:
-            self._building.unlink(missing_ok=True)
+            self.discard()
+
+    def discard(self) -> None:
+        """The file aside removed: the partial stream is what stays."""
+        self._building.unlink(missing_ok=True)
 
 
 def _rename(partial: Path, path: Path) -> None:
-    """A finished partial file renamed to ``path`` (an OSError as a UserError naming it)."""
+    """A finished file (the partial file, or Parquet's file aside) renamed to ``path`` (an
+    OSError as a UserError naming it)."""
     try:
         os.replace(partial, path)
     except OSError as err:
@@ -183,7 +189,9 @@ def _rename(partial: Path, path: Path) -> None:
 @dataclass(frozen=True)
 class Format:
     """An output format: its ``name`` (also the file extension), the stream that writes the
-    partial file, how a finished partial becomes the file (``publish(partial, path)``), and
+    partial file (``stream(file, columns, units, path)``: ``write(rows)``, ``finish()``, and
+    ``discard()`` of what it wrote beside the partial file for ``path``), how a finished
+    partial becomes the file (``publish(partial, path)``), and
     the readers of the file and of a partial file (``-> (columns, units, rows)``), and the
     most bytes one value takes in it (to say a run's size before it starts)."""
 
@@ -360,7 +368,6 @@ class RecordingWriter:
         self.partial = self.path.with_name(self.path.name + PARTIAL_SUFFIX)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.path.unlink(missing_ok=True)  # a stale file would pass for this run's
-        building_path(self.path).unlink(missing_ok=True)  # a killed run's Parquet aside
         # The partial file appears with its header (renamed into place), so a kill at any
         # moment leaves either no partial file or one that reads back.
         with atomic_path(self.partial) as aside:
@@ -444,7 +451,7 @@ class RecordingWriter:
             self.publish()
         else:
             self.finish()
-            building_path(self.path).unlink(missing_ok=True)  # the partial file is what stays
+            self._stream.discard()  # the partial file is what stays
 
 
 def open_writer(
@@ -545,10 +552,7 @@ def _publish_parquet(partial: Path, path: Path) -> None:
     if not building.exists():
         _convert_partial(partial, path)
         return
-    try:
-        os.replace(building, path)
-    except OSError as err:
-        raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
+    _rename(building, path)
     partial.unlink()
 
 

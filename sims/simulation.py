@@ -840,11 +840,12 @@ class Tractor:
         """The state of wheel ``name`` (fl, fr, rl, rr)."""
         if name not in WHEELS:
             raise UserError(f"unknown wheel {name!r}: allowed {', '.join(WHEELS)}")
-        o = self.sim.wheel_out[WHEELS_PER_TRACTOR * self.index + WHEELS.index(name)]
+        wheel = WHEELS_PER_TRACTOR * self.index + WHEELS.index(name)
+        o = self.sim.wheel_out[wheel]
         return WheelState(
             force=o[[cp.WO_FX, cp.WO_FY, cp.WO_FZ]].copy(),
             slip=float(o[cp.WO_SLIP]),
-            slip_angle=float(tk.slip_angle(o[cp.WO_VX], o[cp.WO_VY])),
+            slip_angle=float(cp.wheel_value(self.sim.wheel_out, wheel, cp.WO_SLIP_ANGLE)),
             omega=float(o[cp.WO_OMEGA]),
             radial_deflection=float(o[cp.WO_DEFL_Z]),
             deflection=o[[cp.WO_DEFL_X, cp.WO_DEFL_Y]].copy(),

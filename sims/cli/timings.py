@@ -83,10 +83,10 @@ class Timings:
             text = "-" if wall is None else f"{wall:.2f}"
             lines.append(f"    {phase:<{width}}{text:>7}{cpu:>7.2f}{workers:>7.2f}")
         known = [row[1] for row in self.rows if row[1] is not None]
-        total_cpu = sum(row[2] + row[3] for row in self.rows)
         wall_text = f"{sum(known):.2f}" if len(known) == len(self.rows) else "-"
         process_cpu = sum(row[2] for row in self.rows)
         workers_cpu = sum(row[3] for row in self.rows)
+        total_cpu = process_cpu + workers_cpu
         lines.append(f"    {'total':<{width}}{wall_text:>7}{process_cpu:>7.2f}{workers_cpu:>7.2f}")
         n = cores()
         lines.append(
