@@ -34,9 +34,27 @@ SECTIONS: list[str] = [
 def main(argv: Sequence[str] | None = None) -> int:
     """Run every section (or those named in ``argv``) and print their goals; with ``--check``
     the exit code is 1 when a goal is missed (``make bench-check``), else 0."""
-    wanted = list(argv if argv is not None else sys.argv[1:])
-    check = "--check" in wanted
-    wanted = [w for w in wanted if w != "--check"]
+    import argparse
+
+    short = [name.rsplit(".", 1)[-1] for name in SECTIONS]
+    parser = argparse.ArgumentParser(
+        prog="python -m bench.run",
+        description="Side-by-side timings and ratios beside their goals (make bench).",
+    )
+    parser.add_argument(
+        "sections",
+        nargs="*",
+        metavar="SECTION",
+        help=f"sections to run (default: all, in this order): {', '.join(short)}",
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="exit 1 when a goal is missed (make bench-check)"
+    )
+    args = parser.parse_args(list(argv if argv is not None else sys.argv[1:]))
+    unknown = [w for w in args.sections if w not in SECTIONS and w not in short]
+    if unknown:
+        parser.error(f"unknown section(s) {', '.join(unknown)}; one of: {', '.join(short)}")
+    wanted, check = args.sections, args.check
     print(f"python {platform.python_version()} on {platform.machine()}, {platform.system()}")
     goals: list[Goal] = []
     for name in SECTIONS:

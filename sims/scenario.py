@@ -97,7 +97,7 @@ class Scenario:
             ground += (
                 f", grade {t['grade_percent']:g} %, cross grade {t['cross_grade_percent']:g} %"
             )
-        parts.append(f"on {ground}")
+        parts.append(f"on {ground}" + self._soil_text())
         runout = [
             f"{self.values[f'tyres.{axle}']['runout_mm']:g} mm runout on the {axle} tyres"
             for axle in ("front", "rear")
@@ -106,6 +106,19 @@ class Scenario:
         parts[1:1] = [f"tractor {top['tractor']}", self._pressures_text()]
         load = self.drawbar_plan()
         return f"{self.name}: " + ", ".join(parts + runout + ([load] if load else []))
+
+    def _soil_text(self) -> str:
+        """``", soil: tilled"`` (its preset or file, the cone index given, a cone-index map), or
+        ``""`` on rigid ground."""
+        v = self.values["terrain.soil"]
+        if not v["preset"] and all(v[key] is None for key in SOIL_SCHEMA) and not v["map_file"]:
+            return ""
+        words = [Path(str(v["preset"])).stem if v["preset"] else "own values"]
+        if v["cone_index_kpa"] is not None:
+            words.append(f"cone index {v['cone_index_kpa']:g} kPa")
+        if v["map_file"]:
+            words.append(f"cone index map {v['map_file']}")
+        return ", soil: " + ", ".join(words)
 
     def drawbar_plan(self) -> str:
         """What pulls on the tractor, in words ("" for nothing)."""

@@ -47,6 +47,21 @@ def test_check_exits_non_zero_only_on_a_miss(
     assert ("goal stand-in ratio = 1.100 (goal <= 1.5): met" in out) != missed
 
 
+@pytest.mark.parametrize(("argv", "said"), [(["--help"], "SECTION"), (["nosuch"], "nosuch")])
+def test_help_and_unknown_sections_run_nothing(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], argv: list, said: str
+) -> None:
+    """``--help`` prints the usage and an unknown section is an error (exit 2), neither runs a
+    section nor says "all 0 goals met"."""
+    monkeypatch.setattr(bench_run, "SECTIONS", ["bench_never_imported"])
+    with pytest.raises(SystemExit) as done:
+        bench_run.main(argv)
+    assert done.value.code == (0 if argv == ["--help"] else 2)
+    printed = capsys.readouterr()
+    assert said in printed.out + printed.err
+    assert "goals met" not in printed.out
+
+
 def test_ratios_are_medians_of_paired_batches_not_of_the_best() -> None:
     """One lucky batch of the yardstick (0.5 s among 1 s) would move the ratio of the best
     batches from 2 to 4; the median of the rounds' ratios stays at 2."""

@@ -47,6 +47,27 @@ class Point:
             return None
 
 
+def value_text(value: Any) -> str:
+    """A varied value as a scenario file writes it: ``true``, ``0.8``, ``5000``, ``plough``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def combination_label(values: dict[str, Any], short: bool = False, empty: str = "all") -> str:
+    """A combination's varied values as ``key=value, ...`` (:func:`value_text`; ``short``: each
+    key's last part, ``pressure_bar`` for ``tyres.rear.pressure_bar``), ``empty`` without any."""
+    return (
+        ", ".join(
+            f"{key.split('.')[-1] if short else key}={value_text(value)}"
+            for key, value in values.items()
+        )
+        or empty
+    )
+
+
 def grid(speeds: Sequence[float], varies: Sequence[tuple[str, list[Any]]]) -> list[Point]:
     """All points: the product of the varied values (outer) and the speeds (inner)."""
     keys = [k for k, _ in varies]

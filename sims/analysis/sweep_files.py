@@ -30,8 +30,11 @@ def read_record(path: Path) -> dict[str, Any] | None:
 
 
 def csv_columns(varied: Sequence[str]) -> list[str]:
-    """Columns of ``sweep.csv``."""
-    return ["speed_kmh", *varied, "status", *MEASURES, "error"]
+    """Columns of ``sweep.csv``: a varied key named like a measure (``drawbar_pull_n``, the
+    pull set, beside the pull measured) gets the column ``<key>_set``, so no name is there
+    twice."""
+    keys = [f"{key}_set" if key in MEASURES else key for key in varied]
+    return ["speed_kmh", *keys, "status", *MEASURES, "error"]
 
 
 def _format(value: Any) -> str:

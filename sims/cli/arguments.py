@@ -20,9 +20,20 @@ from sims.errors import UserError
 if TYPE_CHECKING:
     from sims.scenario import Scenario
 
+#: The shipped scenarios as the help lists them (a test keeps it equal to sims/scenarios/).
+SHIPPED_SCENARIOS = (
+    "runout",
+    "step-steer",
+    "lane-change",
+    "braking",
+    "rough-road",
+    "bump",
+    "parked-slope",
+    "drawbar",
+    "ploughing",
+)
 SHIPPED_SCENARIOS_HELP = (
-    "a shipped scenario (runout, step-steer, lane-change, braking, rough-road, bump, "
-    "parked-slope) or a path to a scenario TOML file"
+    f"a shipped scenario ({', '.join(SHIPPED_SCENARIOS)}) or a path to a scenario TOML file"
 )
 #: Most speeds one ``--speeds-kmh`` may list.
 MAX_SPEEDS = 10_000

@@ -32,6 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _value(value: Any, section: str = "") -> str:
     if value is None and section.startswith("tyres."):  # the tyre file's nominal pressure
         return "(tyre file's)"
+    if value is None and section.startswith("terrain.soil"):  # the preset's value unless set
+        return "(preset's)"
     if value is None:  # tractor.<part> keys: the tractor file's value unless set
         return "(tractor's)"
     if isinstance(value, bool):

@@ -218,7 +218,9 @@ def _check_combinations(scenario: Any, varies: list[tuple[str, list[Any]]]) -> N
 
 def _label(values: dict[str, Any]) -> str:
     """A combination's varied values as ``key=value, ...`` ("all" without any)."""
-    return ", ".join(f"{k}={v}" for k, v in values.items()) or "all"
+    from sims.analysis.grid import combination_label
+
+    return combination_label(values)
 
 
 def _console_peaks(peaks: list[dict[str, Any]]) -> list[str]:

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from sims.analysis.grid import combination_label
 from sims.outputs import save_figure
 
 PANELS = (
@@ -29,7 +30,7 @@ AXLE_STYLES = {"front": ":", "rear": "--"}
 
 
 def _label(values: dict[str, Any]) -> str:
-    return ", ".join(f"{k.split('.')[-1]}={v}" for k, v in values.items()) or "simulated"
+    return combination_label(values, short=True, empty="simulated")
 
 
 def _prediction_handles(

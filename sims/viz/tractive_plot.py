@@ -11,12 +11,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from sims.analysis.grid import combination_label  # noqa: E402
+
 
 def _label(values: dict[str, Any]) -> str:
-    return ", ".join(
-        f"{k.split('.')[-1]}={v:g}" if isinstance(v, float) else f"{k}={v}"
-        for k, v in values.items()
-    )
+    return combination_label(values, short=True, empty="")
 
 
 def plot_tractive(curves: list[dict[str, Any]], path: Path, title: str) -> Path:

@@ -261,6 +261,10 @@ def test_keys_lists_every_key_with_default_unit_and_meaning(capsys: pytest.Captu
             assert dotted in lines, dotted
             assert spec.meaning and spec.meaning in lines[dotted], dotted
     assert "km/h" in lines["speed_kmh"] and "-40 to 80" in lines["speed_kmh"]
+    # A key without a default of its own says whose value it takes.
+    assert "(preset's)" in lines["terrain.soil.cone_index_kpa"]
+    assert "(tyre file's)" in lines["tyres.rear.pressure_bar"]
+    assert "(tractor's)" not in "".join(v for k, v in lines.items() if k.startswith("terrain."))
     with pytest.raises(SystemExit) as done:
         build_parser().parse_args(["run", "--list-keys"])
     assert done.value.code == 0

@@ -21,6 +21,14 @@ def test_the_required_scenarios_are_shipped_and_build() -> None:
         assert sim.n_tractors == 1
 
 
+def test_the_help_lists_every_shipped_scenario() -> None:
+    """The scenario argument's help (run, render, sweep, modes) names exactly the shipped files."""
+    from sims.cli.arguments import SHIPPED_SCENARIOS, SHIPPED_SCENARIOS_HELP
+
+    assert sorted(SHIPPED_SCENARIOS) == shipped_scenarios()
+    assert all(name in SHIPPED_SCENARIOS_HELP for name in shipped_scenarios())
+
+
 def test_shipped_values_are_those_the_issue_asks_for() -> None:
     runout = load_scenario("runout")
     assert runout.speed == pytest.approx(40 / 3.6)

@@ -75,6 +75,22 @@ def test_rigid_ground_keeps_the_columns() -> None:
 
 
 @pytest.mark.parametrize(
+    ("soil", "said"),
+    [
+        ({}, None),
+        ({"preset": "tilled"}, ", soil: tilled"),
+        ({"preset": "soft", "cone_index_kpa": 300.0}, ", soil: soft, cone index 300 kPa"),
+    ],
+)
+def test_the_plan_names_the_soil(soil: dict, said: str | None) -> None:
+    """A run's first line says it drives on soil, not only "flat ground"."""
+    plan = scenario_from_dict({"terrain": {"soil": soil}}, "s.toml").plan()
+    assert "on flat ground" in plan
+    assert ("soil:" in plan) == (said is not None)
+    assert said is None or said in plan
+
+
+@pytest.mark.parametrize(
     ("soil", "message"),
     [
         ({"preset": "clay"}, "tyre.toml: [terrain.soil]: unknown soil 'clay'"),

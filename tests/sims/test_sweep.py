@@ -86,6 +86,38 @@ def test_parallel_serial_and_resume_give_the_same_csv(tmp_path: Path) -> None:
     assert (folder / "sweep.csv").read_bytes() == serial_csv
 
 
+def test_combination_labels_write_values_as_scenario_files_do() -> None:
+    """``--vary tractor.hitch.ride_control=false,true`` is labelled ``ride_control=false`` (as
+    the user wrote it, not Python's ``False``), numbers without a trailing ``.0``."""
+    from sims.analysis.grid import combination_label
+
+    values = {"tractor.hitch.ride_control": False, "drawbar_pull_n": 5000.0, "tractor": "plough"}
+    assert combination_label(values) == (
+        "tractor.hitch.ride_control=false, drawbar_pull_n=5000, tractor=plough"
+    )
+    assert combination_label({"tyres.rear.pressure_bar": 0.8}, short=True) == "pressure_bar=0.8"
+    assert combination_label({}) == "all"
+
+
+def test_a_key_varied_and_measured_is_in_sweep_csv_once_as_set_and_once_as_measured(
+    tmp_path: Path,
+) -> None:
+    """``--vary drawbar_pull_n=...``: the pull set and the pull measured are two columns with
+    two names (one name twice loses one of them in a reader keyed by name)."""
+    from sims.analysis.sweep_files import MEASURES, csv_columns, write_csv
+
+    assert "drawbar_pull_n" in MEASURES
+    columns = csv_columns(["drawbar_pull_n", "tyres.rear.pressure_bar"])
+    assert len(columns) == len(set(columns))
+    assert columns[:3] == ["speed_kmh", "drawbar_pull_n_set", "tyres.rear.pressure_bar"]
+    (point,) = grid([7.0], [("drawbar_pull_n", [5000.0]), ("tyres.rear.pressure_bar", [0.8])])
+    measured = {"status": "ok", "drawbar_pull_n": 4990.5}
+    write_csv(tmp_path / "sweep.csv", [point], {point.key: measured}, [k for k, _ in point.values])
+    (row,) = read_csv(tmp_path / "sweep.csv")
+    assert float(row["drawbar_pull_n_set"]) == 5000.0
+    assert float(row["drawbar_pull_n"]) == 4990.5
+
+
 def test_a_failing_point_is_recorded_while_the_others_finish(tmp_path: Path) -> None:
     points = grid([30.0], [("tyres.rear.file", ["520-70R38", "no-such-tyre"])])
     result = run_sweep("runout", SHORT, points, tmp_path, jobs=1)
