@@ -203,14 +203,34 @@ def conditions(
     (p,) = _checked_nodes("pressure", [p], PRESSURE_RANGE, PA_PER_BAR, "bar")
     f = default_load(size, p, ref) if load is None else load
     (f,) = _checked_nodes("load", [f], LOAD_RANGE, 1.0, "N")
-    ps = pressures if pressures is not None else [p * k for k in PRESSURE_FACTORS]
-    fs = loads if loads is not None else [f * k for k in LOAD_FACTORS]
-    return Conditions(
-        p,
-        f,
-        _checked_nodes("pressure nodes", ps, PRESSURE_RANGE, PA_PER_BAR, "bar"),
-        _checked_nodes("load nodes", fs, LOAD_RANGE, 1.0, "N"),
-    )
+    ps = pressures if pressures is not None else _default_nodes(p, PRESSURE_FACTORS, PRESSURE_RANGE)
+    fs = loads if loads is not None else _default_nodes(f, LOAD_FACTORS, LOAD_RANGE)
+    pressure_nodes = _checked_nodes("pressure nodes", ps, PRESSURE_RANGE, PA_PER_BAR, "bar")
+    load_nodes = _checked_nodes("load nodes", fs, LOAD_RANGE, 1.0, "N")
+    _within_nodes("pressure", p, pressure_nodes, PA_PER_BAR, "bar")
+    _within_nodes("load", f, load_nodes, 1.0, "N")
+    return Conditions(p, f, pressure_nodes, load_nodes)
+
+
+def _default_nodes(
+    value: float, factors: Sequence[float], bounds: tuple[float, float]
+) -> list[float]:
+    """The default table nodes ``value * factors``, those outside ``bounds`` (above the first,
+    at most the second) left out: an operating point near an end of the range keeps the
+    nodes on its inner side (10 bar: 6.67 and 10 bar)."""
+    return [value * k for k in factors if bounds[0] < value * k <= bounds[1]]
+
+
+def _within_nodes(
+    what: str, value: float, nodes: Sequence[float], per_unit: float, unit: str
+) -> None:
+    """A one-line :class:`ParameterError` unless the operating ``value`` lies within its
+    table ``nodes`` (a table is held, not extrapolated, beyond them)."""
+    if not nodes[0] <= value <= nodes[-1]:
+        raise ParameterError(
+            f"{what} {value / per_unit:g} {unit} lies outside its table nodes "
+            f"{nodes[0] / per_unit:g} to {nodes[-1] / per_unit:g} {unit}; list nodes around it"
+        )
 
 
 @dataclass(frozen=True)

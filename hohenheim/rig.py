@@ -111,6 +111,27 @@ def _course(t: np.ndarray, speed: float, slip_angle: np.ndarray) -> tuple[np.nda
     return speed * np.cos(slip_angle) * np.ones_like(t), -speed * np.sin(slip_angle)
 
 
+def steer_ramp_duration(
+    tyre: TyreParams,
+    speed: float,
+    steer_rate: float,
+    final_angle: float,
+    wheel_load: float = 20e3,
+    hold: float | None = None,
+) -> tuple[float, float]:
+    """The ramp's and the hold's durations (s) of :func:`steer_ramp` (arguments as there), so a
+    caller can weigh the run before its arrays are made."""
+    if speed <= 0 or steer_rate <= 0:
+        raise ParameterError("steer-ramp: speed and steer rate must be positive")
+    ramp = abs(final_angle) / steer_rate
+    if hold is None:
+        # Hold long enough for the lateral force to settle: ~4 relaxation lengths of travel.
+        relaxation = tyre.tyre_ground.lateral_peak * tyre.tyre_ground.lateral_shape * wheel_load
+        relaxation /= tyre.stiffness.lateral_c1
+        hold = max(2.0, 4.0 * relaxation / speed)
+    return ramp, hold
+
+
 def steer_ramp(
     tyre: TyreParams,
     speed: float,
@@ -122,14 +143,7 @@ def steer_ramp(
 ) -> RigInputs:
     """Pulled (free-rolling, zero-slip) wheel whose slip angle ramps at ``steer_rate`` (rad/s)
     to ``final_angle`` (rad), then holds for ``hold`` s (default: four relaxation times)."""
-    if speed <= 0 or steer_rate <= 0:
-        raise ParameterError("steer-ramp: speed and steer rate must be positive")
-    ramp = abs(final_angle) / steer_rate
-    if hold is None:
-        # Hold long enough for the lateral force to settle: ~4 relaxation lengths of travel.
-        relaxation = tyre.tyre_ground.lateral_peak * tyre.tyre_ground.lateral_shape * wheel_load
-        relaxation /= tyre.stiffness.lateral_c1
-        hold = max(2.0, 4.0 * relaxation / speed)
+    ramp, hold = steer_ramp_duration(tyre, speed, steer_rate, final_angle, wheel_load, hold)
     t = np.arange(0.0, ramp + hold + 0.5 * dt, dt)
     angle = np.sign(final_angle) * np.minimum(steer_rate * t, abs(final_angle))
     v_x, v_y = _course(t, speed, angle)

@@ -154,6 +154,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "",
             meaning="a mounted implement's draft by ASAE D497: shipped name or TOML path",
             path=True,
+            shipped=True,
         ),
         "width_m": Key(NUMBER, 0.0, 0.0, 30.0, meaning="working width (implements in metres)"),
         "tools": Key(int, 0, 0, 200, unit="1", meaning="tools or shanks (implements in tools)"),
@@ -195,6 +196,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             meaning="soil: hard, firm, tilled, soft (ASABE D497 classes) or a soil TOML file; "
             "empty: rigid ground unless the values below are all given",
             path=True,
+            shipped=True,
         ),
         "cone_index_kpa": Key(NUMBER, None, 20.0, 10000.0, unit="kPa", meaning="CI, cone index"),
         "n": Key(NUMBER, None, 0.05, 2.0, unit="1", meaning="Bekker's sinkage exponent"),

@@ -91,8 +91,10 @@ def resolve_name(name: str, source: str = "--params") -> str:
             f"{source}: parameter name '{name}' is ambiguous ({', '.join(matches)}); "
             "give it with its group"
         )
+    # Only --params takes a group (select expands it); --fix and --start name one parameter.
+    groups = f"the groups {', '.join(GROUPS)}, " if source == "--params" else ""
     raise ParameterError(
-        f"{source}: unknown parameter '{name}'; allowed: the groups {', '.join(GROUPS)}, "
+        f"{source}: unknown parameter '{name}'; allowed: {groups}"
         f"the symbols {', '.join(SYMBOLS)}, or group.key names ({', '.join(everything)})"
     )
 

@@ -122,31 +122,34 @@ def parse_speeds(text: str) -> list[float]:
             if len(parts) == 2:
                 parts.append(1.0)
             start, stop, step = parts
-            if step <= 0 or stop < start:
+            if not all(math.isfinite(v) for v in parts) or step <= 0 or stop < start:
                 raise ValueError
             count = int(math.floor((stop - start) / step + 1e-9)) + 1
-            speeds = [round(start + i * step, 9) for i in range(count)]
+            # Counted before the list is built (10:60:1e-9 would not end); checked below.
+            speeds = [round(start + i * step, 9) for i in range(min(count, MAX_SPEEDS + 1))]
         else:
             items = [x.strip() for x in text.split(",")]
             speeds = [float(x) if x else math.nan for x in items]
     except ValueError:
         raise UserError(
-            f"--speeds-kmh {text!r}: expected START:STOP:STEP (STEP > 0, STOP >= START) or a "
-            "comma-separated list, in km/h"
+            f"--speeds-kmh {text!r}: expected START:STOP:STEP (finite, STEP > 0, STOP >= START) "
+            "or a comma-separated list, in km/h"
         ) from None
-    if any(math.isnan(v) for v in speeds):
-        empty = next(i for i, v in enumerate(speeds) if math.isnan(v)) + 1
-        raise UserError(
-            f"--speeds-kmh {text!r}: item {empty} is empty; expected a comma-separated list "
-            "of speeds in km/h, e.g. 10,20,35"
-        )
+    for number, (item, v) in enumerate(zip(text.split(","), speeds, strict=False), start=1):
+        if not math.isfinite(v):
+            what = "is empty" if not item.strip() else f"= {item.strip()!r} is not a finite speed"
+            raise UserError(
+                f"--speeds-kmh {text!r}: item {number} {what}; expected a comma-separated list "
+                "of speeds in km/h, e.g. 10,20,35"
+            )
+    if not speeds or len(speeds) > MAX_SPEEDS:
+        many = f"{count:.3g}" if ":" in text else str(len(speeds))
+        raise UserError(f"--speeds-kmh {text!r}: {many} speeds; needs 1 to {MAX_SPEEDS}")
     seen: set[float] = set()
     for v in speeds:
         if v in seen:
             raise UserError(f"--speeds-kmh {text!r}: {v:g} km/h is listed twice")
         seen.add(v)
-    if not speeds or len(speeds) > MAX_SPEEDS:
-        raise UserError(f"--speeds-kmh {text!r}: needs 1 to {MAX_SPEEDS} speeds")
     from sims.scenario import SCHEMA
 
     speed = SCHEMA[""]["speed_kmh"]  # one source of the allowed speed range

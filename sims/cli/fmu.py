@@ -15,13 +15,19 @@ from typing import Any
 from hohenheim import load_tyre, shipped_tyres
 from sims.cli.help import Formatter
 from sims.cli.rig import pressure_option
+from sims.errors import UserError
 from sims.standard_tyres import REAR_TYRE
 
 
 def cmd_fmu(args: argparse.Namespace) -> int:
     """Build the FMU of ``args.tyre`` at ``args.out``."""
     from hohenheim.fmu.build import build_fmu  # pythonfmu only for this command
+    from sims.cli.arguments import check_folder
 
+    out = Path(args.out)
+    if out.is_dir():
+        raise UserError(f"--out {out}: is a folder; give the FMU file's name, e.g. {out}/tyre.fmu")
+    check_folder(out.parent)  # before any work: a file in the way, a folder not writable
     tyre = load_tyre(args.tyre)
     pressure = pressure_option(args, tyre)
     path = build_fmu(args.tyre, Path(args.out), pressure)

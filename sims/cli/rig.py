@@ -231,8 +231,9 @@ def cmd_steer_ramp(args: argparse.Namespace) -> int:
     if args.hold_s is not None:
         check_range("--hold-s", args.hold_s, 0.0, 3600.0, "s")
     final = math.radians(angle)
+    ramp, hold = rig.steer_ramp_duration(tyre, speed, math.radians(rate), final, load, args.hold_s)
+    _check_samples(ramp + hold, dt)  # before its arrays are made
     inputs = rig.steer_ramp(tyre, speed, math.radians(rate), final, load, dt, hold=args.hold_s)
-    _check_samples(float(inputs.t[-1]), dt)
     result = rig.run(tyre, inputs, pressure, soil)
     title = (
         f"steer-ramp {tyre.name}: {args.speed_kmh:g} km/h, {rate:g} deg/s to {angle:g} deg, "
@@ -324,6 +325,7 @@ def cmd_cleat(args: argparse.Namespace) -> int:
     from sims.recording import SUMMARY_NAME, open_writer
     from sims.viz.cleat_plot import plot_cleat  # matplotlib only when plotting
 
+    check_folder(args.out)  # before any work
     tyre, load, dt, _, soil = _common(args)
     if soil is not None:
         raise UserError("rig cleat: --soil: the cleat stands on rigid ground; leave the soil out")

@@ -143,12 +143,24 @@ def test_larger_tyre_is_stiffer_and_carries_more_by_default():
         ({"pressure": 0.0}, "pressure 0 bar is out of range"),
         ({"loads": [20e3, 10e3]}, "load nodes must be strictly increasing"),
         ({"load": -5.0}, "load -5 N is out of range"),
+        ({"pressure": 1.2e5, "pressures": [1.4e5, 1.6e5]}, "pressure 1.2 bar lies outside"),
+        ({"load": 20e3, "loads": [30e3, 40e3]}, "load 20000 N lies outside its table nodes"),
     ],
 )
 def test_bad_conditions_are_one_line(kwargs, message):
     with pytest.raises(ParameterError, match=re.escape(message)) as err:
         estimate_text("650/65R38", **kwargs)
     assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("pressure", "nodes"), [(10e5, (2 / 3 * 10e5, 10e5)), (0.15e5, (0.15e5, 0.2e5))]
+)
+def test_an_operating_pressure_at_an_end_of_the_range_keeps_its_inner_nodes(pressure, nodes):
+    """The range is above 0.1 up to 10 bar: at its ends the default nodes (2/3, 1, 4/3 of the
+    pressure) that fall outside are left out, not refused."""
+    tyre = params_from_dict(tomllib.loads(estimate_text("650/65R38", pressure=pressure)))
+    assert tyre.pressure_range() == pytest.approx(nodes)
 
 
 def test_the_docs_state_the_tested_bounds_and_ratios(paper_estimate):

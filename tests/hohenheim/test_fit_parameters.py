@@ -28,8 +28,13 @@ def test_names_symbols_keys_and_groups(files) -> None:
     assert resolve_name("damping.vertical") == "damping.vertical"
     with pytest.raises(ParameterError, match="ambiguous"):
         resolve_name("vertical")
-    with pytest.raises(ParameterError, match="unknown parameter 'c3y'"):
+    with pytest.raises(ParameterError, match="unknown parameter 'c3y'; allowed: the groups"):
         resolve_name("c3y")
+    # --fix holds one parameter: its error does not offer the groups it refuses.
+    with pytest.raises(ParameterError) as err:
+        resolve_name("damping", "--fix")
+    assert "unknown parameter 'damping'" in str(err.value)
+    assert "groups" not in str(err.value)
     # A steer ramp excites only F_y: the stiffness group means the lateral springs there.
     assert select(["stiffness"], [], [ramp], tyre) == [
         "stiffness.lateral_c1",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -19,6 +20,20 @@ def test_the_required_scenarios_are_shipped_and_build() -> None:
         assert scenario.name == name
         sim = scenario.build()
         assert sim.n_tractors == 1
+
+
+def test_a_copy_of_a_shipped_scenario_elsewhere_reads_the_same(tmp_path: Path) -> None:
+    """Copied out of the package, a shipped scenario still finds the shipped soils, implements,
+    tyres and tractors it names (a bare name not beside it is a shipped name)."""
+    from importlib import resources
+
+    for name in shipped_scenarios():
+        copy = tmp_path / f"{name}.toml"
+        copy.write_bytes((resources.files("sims") / "scenarios" / f"{name}.toml").read_bytes())
+        shipped, copied = load_scenario(name), load_scenario(copy)
+        assert copied.plan() == shipped.plan(), name
+        assert (copied.soil() is None) == (shipped.soil() is None), name
+        assert copied.soil() is None or copied.soil().soil == shipped.soil().soil, name
 
 
 def test_the_help_lists_every_shipped_scenario() -> None:

@@ -28,9 +28,17 @@ def test_parse_speeds_and_vary() -> None:
     assert parse_speeds("10:60:2")[-1] == 60.0 and len(parse_speeds("10:60:2")) == 26
     assert parse_speeds("12,30") == [12.0, 30.0]
     assert parse_speeds("20:23") == [20.0, 21.0, 22.0, 23.0]
-    for bad in ("10:5:1", "a:b:c", "10:20:0", "100"):
+    for bad in ("10:5:1", "a:b:c", "10:20:0", "100", "10:inf:1", "-inf:10:1", "10:20:inf"):
         with pytest.raises(UserError, match="speeds-kmh"):
             parse_speeds(bad)
+    # Too many speeds are refused before they are listed (this would not end otherwise).
+    for many in ("10:60:1e-9", "10:1e12:1", "10:60:1e-12"):
+        with pytest.raises(UserError, match=r"e\+\d+ speeds; needs 1 to 10000"):
+            parse_speeds(many)
+    with pytest.raises(UserError, match="item 2 = 'nan' is not a finite speed"):
+        parse_speeds("10,nan")
+    with pytest.raises(UserError, match="item 2 is empty"):
+        parse_speeds("10,,20")
     assert parse_vary("tyres.rear.runout_mm=0,2,5") == ("tyres.rear.runout_mm", [0, 2, 5])
     with pytest.raises(UserError, match="unknown key"):
         parse_vary("tyres.rear.bogus=1,2")
