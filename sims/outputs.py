@@ -48,6 +48,25 @@ def _holder_text(path: Path) -> str:
     )
 
 
+#: What in a folder says a command wrote there: a sweep's settings and point files, a run's
+#: recording. Both write ``summary.json``, so neither may write into the other's folder.
+OUTPUT_MARKS = {
+    "sweep": ("sweep.json", "points"),
+    "run": ("timeseries.csv", "timeseries.parquet"),
+}
+
+
+def other_output(folder: Path, command: str) -> str | None:
+    """``"a sweep (sweep.json)"`` if ``folder`` holds the output of the command other than
+    ``command`` (``"run"`` or ``"sweep"``), else None."""
+    for other, marks in OUTPUT_MARKS.items():
+        if other != command:
+            for mark in marks:
+                if (folder / mark).exists():
+                    return f"a {other} ({mark})"
+    return None
+
+
 @contextmanager
 def folder_lock(folder: Path) -> Iterator[None]:
     """Hold the lock of output folder ``folder`` (created if missing) while the body runs;

@@ -174,8 +174,10 @@ def _main(argv: Sequence[str] | None) -> int:
         except SystemExit as exit_:  # argparse: --help (0) or a usage error (2)
             code = exit_.code
             return code if isinstance(code, int) else (0 if code is None else 2)
+        from hohenheim.datafiles import max_file_bytes
         from sims.cli.progress import announce_compilation
 
+        max_file_bytes(UserError)  # a bad limit is an error even where only shipped files are read
         announce_compilation()
         result = args.func(args)
         return int(result or 0)

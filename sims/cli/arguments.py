@@ -65,13 +65,31 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, default: str | None 
     parser.add_argument("--list-keys", action=ListKeysAction)
 
 
+def seconds_option(
+    option: str, key: str, value: float, used: float = 0.0, least: float | None = None
+) -> str:
+    """The override ``key=value + used`` of a time option (s) if ``value`` lies in the range of
+    the scenario key ``key`` (from ``least`` if given; less ``used``, the time other options
+    take of it); else a :class:`UserError` naming the option, not the scenario file it would
+    override."""
+    from sims.scenario_keys import SCHEMA
+
+    spec = SCHEMA[""][key]
+    low, high = spec.low if least is None else least, spec.high - used
+    if not (math.isfinite(value) and low <= value <= high):
+        raise UserError(
+            f"{option} = {value:g}: out of range; allowed {low:g} to {high:g} s ({spec.meaning})"
+        )
+    return f"{key}={value + used}"
+
+
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The scenario of ``args.scenario`` with ``--set`` and ``--duration-s`` applied."""
     from sims.scenario import load_scenario
 
     overrides = list(args.overrides)
     if getattr(args, "duration_s", None) is not None:
-        overrides.append(f"duration_s={args.duration_s}")
+        overrides.append(seconds_option("--duration-s", "duration_s", args.duration_s))
     return load_scenario(args.scenario, overrides)
 
 

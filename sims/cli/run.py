@@ -25,6 +25,7 @@ from sims.cli.arguments import (
     check_folder,
     check_writable,
     folder_argument,
+    seconds_option,
 )
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
@@ -89,15 +90,21 @@ def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
     if args.video is not None:  # before any work: a video that cannot be made is said now
         _check_video(args.video)
-    from sims.outputs import folder_lock
+    from sims.outputs import folder_lock, other_output
 
     overrides = list(args.overrides)
     if args.duration_s is not None:
-        overrides.append(f"duration_s={args.duration_s}")
+        overrides.append(seconds_option("--duration-s", "duration_s", args.duration_s))
     from sims.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, overrides)
     out = check_folder(args.out or Path("out") / "run" / scenario.name)
+    other = other_output(out, "run")
+    if other:  # its summary.json would be replaced
+        raise UserError(
+            f"--out {out}: holds {other}; a run would replace its summary.json: choose another "
+            "--out"
+        )
     with folder_lock(out):
         return _run_locked(args, scenario, overrides, out)
 

@@ -23,7 +23,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sims.cli import PROG
-from sims.cli.arguments import add_scenario_arguments, check_folder, folder_argument
+from sims.cli.arguments import (
+    add_scenario_arguments,
+    check_folder,
+    folder_argument,
+    seconds_option,
+)
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
 from sims.outputs import MAX_SWEEP_POINTS
@@ -124,11 +129,11 @@ def _base_overrides(args: argparse.Namespace, scenario: Any) -> list[str]:
     overrides = list(args.overrides)
     settle = args.settle_s if args.settle_s is not None else scenario.settle
     if args.settle_s is not None:
-        overrides.append(f"settle_s={args.settle_s}")
+        overrides.append(seconds_option("--settle-s", "settle_s", args.settle_s))
     if args.window_s is not None:
         if args.window_s <= 1.0:
             raise UserError(f"--window-s = {args.window_s:g}: must be > 1 s")
-        overrides.append(f"duration_s={settle + args.window_s}")
+        overrides.append(seconds_option("--window-s", "duration_s", args.window_s, settle, 1.0))
     duration = settle + args.window_s if args.window_s is not None else scenario.duration
     if not args.runup and duration - settle <= 1.0:
         option = "--settle-s" if args.settle_s is not None else "settle_s"
@@ -255,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
     from sims.analysis.grid import grid
     from sims.cli.arguments import parse_speeds, parse_vary
     from sims.cli.timings import Timings
-    from sims.outputs import confirm_work, folder_lock
+    from sims.outputs import confirm_work, folder_lock, other_output
     from sims.scenario import load_scenario
 
     timings = Timings(args.timings)
@@ -273,6 +278,14 @@ def run(args: argparse.Namespace) -> int:
         confirm_work(work, count, MAX_SWEEP_POINTS, lambda n: f"{n:g} points", args.yes)
         print(work + f" into {out}", flush=True)
     out = check_folder(out)  # before any work; created only once the count is agreed
+    # A folder with a sweep already is the sweep's own checks' (resume, overwrite).
+    ours = args.runup or args.overwrite or (out / "sweep.json").exists()
+    other = None if ours else other_output(out, "sweep")
+    if other:  # its summary.json would be replaced
+        raise UserError(
+            f"--out {out}: holds {other}; a sweep would replace its summary.json: use another "
+            "--out, or --overwrite to replace it"
+        )
     _check_combinations(scenario, varies)
     timings.mark("scenario, grid, checks")
     with folder_lock(out):
@@ -440,6 +453,7 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path, timin
         raise UserError(f"--runup-duration-s = {duration:g}: must be >= 10 s")
     low, high = min(speeds), max(speeds)
     settle = scenario.settle
+    seconds_option("--runup-duration-s", "duration_s", duration, settle, 10.0)  # finite, in range
     run_scenario = scenario.with_overrides(
         {
             "speed_kmh": low,

@@ -403,6 +403,18 @@ def test_a_file_above_the_size_limit_is_refused(
         read_text(path, "scenario", UserError)
 
 
+def test_a_bad_size_limit_is_an_error_whatever_the_command_reads(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Not only where a user's file is read: ``keys`` reads none."""
+    from sims.cli import main
+
+    for bad in ("lots", "-1", "0"):
+        monkeypatch.setenv(MAX_FILE_BYTES_VARIABLE, bad)
+        assert main(["keys"]) == 2
+        assert f"{MAX_FILE_BYTES_VARIABLE} = '{bad}'" in capsys.readouterr().err
+
+
 def test_the_error_for_a_wrong_file_does_not_repeat_its_first_line(tmp_path: Path) -> None:
     from hohenheim.rig import read_measurement
     from sims.terrain_builders import profile_csv
@@ -494,3 +506,26 @@ def test_the_next_writer_removes_the_temporary_files_a_killed_one_left(tmp_path:
     with folder_lock(tmp_path):
         pass
     assert not any(p.exists() for p in left) and (tmp_path / ".notes.tmp").exists()
+
+
+@pytest.mark.parametrize(
+    ("mark", "command", "said"),
+    [
+        ("sweep.json", ["run", "runout", "--no-plots", "--duration-s", "0.1"], "holds a sweep"),
+        ("points", ["run", "runout", "--no-plots", "--duration-s", "0.1"], "holds a sweep"),
+        ("timeseries.csv", ["sweep", "runout", "--speeds-kmh", "30", "--no-modes"], "holds a run"),
+    ],
+)
+def test_run_and_sweep_do_not_write_into_each_others_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], mark: str, command: list, said: str
+) -> None:
+    """Both write summary.json: a run into a sweep's folder (or a sweep into a run's) would
+    replace the other's results without a word. Refused before any work, the folder as it was."""
+    from sims.cli import main
+
+    (tmp_path / mark).mkdir() if mark == "points" else (tmp_path / mark).write_text("kept\n")
+    (tmp_path / "summary.json").write_text('{"kept": true}\n')
+    assert main([*command, "--out", str(tmp_path)]) == 2
+    assert said in capsys.readouterr().err
+    assert (tmp_path / "summary.json").read_text() == '{"kept": true}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([mark, "summary.json"])

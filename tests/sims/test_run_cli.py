@@ -155,3 +155,26 @@ def test_ctrl_c_keeps_the_rows_done_so_far(tmp_path: Path, monkeypatch) -> None:
     _, data = _read_csv(out / "timeseries.csv")
     # Two 1 s chunks were simulated (2 ms steps) before the interrupt.
     assert len(data) == 1000
+
+
+@pytest.mark.parametrize(
+    ("words", "said"),
+    [
+        (["run", "runout", "--duration-s", "-1"], "--duration-s = -1: out of range; allowed 0.01"),
+        (["render", "runout", "--duration-s", "nan"], "--duration-s = nan: out of range"),
+        (["sweep", "runout", "--speeds-kmh", "30", "--window-s", "inf"], "--window-s = inf"),
+        (["sweep", "runout", "--speeds-kmh", "30", "--settle-s", "700"], "allowed 0 to 600 s"),
+        (
+            ["sweep", "runout", "--runup", "--speeds-kmh", "20:30", "--runup-duration-s", "nan"],
+            "--runup-duration-s = nan: out of range; allowed 10 to",
+        ),
+    ],
+)
+def test_time_options_out_of_range_name_the_option_not_the_scenario_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], words: list[str], said: str
+) -> None:
+    out = tmp_path / ("x.mp4" if words[0] == "render" else "out")
+    assert main([*words, "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert said in error
+    assert "runout.toml" not in error
