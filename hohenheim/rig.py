@@ -29,6 +29,7 @@ from hohenheim import soil as sl
 from hohenheim.cache import drop_stale_cache
 from hohenheim.datafiles import header_text, read_text
 from hohenheim.model import pack_params
+from hohenheim.parameter_tables import PRESSURE_RANGE
 from hohenheim.params import SCHEMA, ParameterError, TyreParams
 
 drop_stale_cache(
@@ -84,6 +85,8 @@ class RigInputs:
     v_y: np.ndarray
     omega: np.ndarray
     wheel_load: np.ndarray
+    #: Pa, the measurement file's inflation pressure (its ``pressure`` column), if it has one.
+    pressure: float | None = None
 
     def kernel_inputs(self, what: str) -> np.ndarray:
         """The histories as kernel inputs ``[T, N_INPUTS]`` on dry ground (friction scale 1);
@@ -195,6 +198,40 @@ MEASUREMENT_RANGES: dict[str, tuple[float, float, str]] = {
 }
 
 
+#: The optional inflation pressure column of a measurement file (Pa).
+PRESSURE_COLUMN = "pressure"
+#: Largest deviation of the pressure column from its median, relative to the median.
+PRESSURE_SPREAD = 0.05
+
+
+def check_pressure(where: str, pressure: float) -> float:
+    """``pressure`` (Pa) if within :data:`~hohenheim.parameter_tables.PRESSURE_RANGE`, else a
+    :class:`ParameterError` naming ``where``."""
+    low, high = PRESSURE_RANGE
+    if not (math.isfinite(pressure) and low <= pressure <= high):
+        raise ParameterError(
+            f"{where}: inflation pressure {pressure / 1e5:g} bar ({pressure:g} Pa) is out of "
+            f"range; allowed {low / 1e5:g} to {high / 1e5:g} bar"
+        )
+    return float(pressure)
+
+
+def column_pressure(path: Path, column: np.ndarray, row_numbers: Sequence[int]) -> float:
+    """The inflation pressure (Pa) of a file's ``pressure`` column (``row_numbers``: each
+    value's row in the file): its median, in range, every value within
+    :data:`PRESSURE_SPREAD` of it (the rig holds one pressure per file)."""
+    median = float(np.median(column))
+    check_pressure(f"{path}: column {PRESSURE_COLUMN} (Pa)", median)
+    worst = int(np.argmax(np.abs(column - median)))
+    if abs(column[worst] - median) > PRESSURE_SPREAD * median:
+        raise ParameterError(
+            f"{path}: row {row_numbers[worst]}, column {PRESSURE_COLUMN}: {column[worst]:g} Pa is "
+            f"more than {100 * PRESSURE_SPREAD:g} % from the file's median {median:g} Pa; one "
+            "file must hold one pressure (split it)"
+        )
+    return median
+
+
 def _measured_value(path: Path, number: int, column: str, text: str | None) -> float:
     """One cell of a measurement file as a number in its column's range."""
     try:
@@ -234,12 +271,17 @@ def read_measurement(path: str | Path) -> RigInputs:
             + f" ({header_text(header)})"
         )
     index = {c: header.index(c) for c in required}
+    pressure_at = header.index(PRESSURE_COLUMN) if PRESSURE_COLUMN in header else None
     rows: list[list[float]] = []
+    pressures: list[float] = []
+    numbers: list[int] = []
     for cells in reader:
         number = reader.line_num
         if not any(cell.strip() for cell in cells):
             continue  # a blank line
         absent = [c for c in required if index[c] >= len(cells)]
+        if pressure_at is not None and pressure_at >= len(cells):
+            absent.append(PRESSURE_COLUMN)
         if absent:
             raise ParameterError(
                 f"{path}: row {number} has {len(cells)} value(s) but the header has "
@@ -247,6 +289,19 @@ def read_measurement(path: str | Path) -> RigInputs:
             )
         values = [_measured_value(path, number, c, cells[index[c]].strip()) for c in required]
         rows.append(values)
+        numbers.append(number)
+        if pressure_at is not None:
+            text = cells[pressure_at].strip()
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise ParameterError(
+                    f"{path}: row {number}, column {PRESSURE_COLUMN}: {text!r} is not a finite "
+                    "number"
+                )
+            pressures.append(value)
     if len(rows) < 2:
         raise ParameterError(f"{path}: needs at least 2 data rows (has {len(rows)})")
     data = np.array(rows)
@@ -254,7 +309,8 @@ def read_measurement(path: str | Path) -> RigInputs:
     if np.any(steps <= 0):
         bad = int(np.argmax(steps <= 0)) + 3
         raise ParameterError(f"{path}: row {bad}, column t: time must increase")
-    return RigInputs(*(data[:, i] for i in range(5)))
+    pressure = column_pressure(path, np.array(pressures), numbers) if pressures else None
+    return RigInputs(*(data[:, i] for i in range(5)), pressure=pressure)
 
 
 @dataclass(frozen=True)

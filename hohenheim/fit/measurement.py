@@ -10,8 +10,8 @@ Two kinds of CSV file (header row, SI units, one sample a row):
   and optionally the rotation angle ``phi`` (rad, unwrapped) to identify the runout.
 
 Either kind may carry the inflation pressure as a column ``pressure`` (Pa; the file's pressure
-is its median, and the column must stay within :data:`PRESSURE_SPREAD` of it: the rig holds
-the pressure, split a file where it changes); or the pressure is given when reading
+is its median, and the column must stay within :data:`hohenheim.rig.PRESSURE_SPREAD` of it: the
+rig holds the pressure, split a file where it changes); or the pressure is given when reading
 (``tractor-sim fit DATA.csv@1.6bar``). A file's wheel load is the median of its ``F_z``.
 
 Problems raise :class:`~hohenheim.params.ParameterError`, one line naming the file and what is
@@ -32,9 +32,14 @@ from pathlib import Path
 import numpy as np
 
 from hohenheim.datafiles import read_text
-from hohenheim.parameter_tables import PRESSURE_RANGE
 from hohenheim.params import ParameterError
-from hohenheim.rig import MEASUREMENT_RANGES, RigInputs
+from hohenheim.rig import (  # the pressure column: one reading for the rig and the fit
+    MEASUREMENT_RANGES,
+    PRESSURE_COLUMN,
+    RigInputs,
+    check_pressure,
+    column_pressure,
+)
 
 #: Replay inputs of a horizontal file (the columns ``tractor-sim rig csv`` reads).
 REPLAY_COLUMNS = ("t", "v_x", "v_y", "omega", "F_z")
@@ -46,10 +51,6 @@ VERTICAL_POSITIONS = ("deflection", "hub_height")
 MAX_STEP = 0.05
 #: Fewest samples a file must have.
 MIN_ROWS = 3
-#: The optional inflation pressure column (Pa).
-PRESSURE_COLUMN = "pressure"
-#: Largest deviation of the pressure column from its median, relative to the median.
-PRESSURE_SPREAD = 0.05
 
 
 @dataclass(frozen=True)
@@ -176,18 +177,6 @@ def _kind(path: Path, header: list[str]) -> str:
     )
 
 
-def check_pressure(where: str, pressure: float) -> float:
-    """``pressure`` (Pa) if within :data:`~hohenheim.parameter_tables.PRESSURE_RANGE`, else a
-    :class:`ParameterError` naming ``where``."""
-    low, high = PRESSURE_RANGE
-    if not (math.isfinite(pressure) and low <= pressure <= high):
-        raise ParameterError(
-            f"{where}: inflation pressure {pressure / 1e5:g} bar ({pressure:g} Pa) is out of "
-            f"range; allowed {low / 1e5:g} to {high / 1e5:g} bar"
-        )
-    return float(pressure)
-
-
 def _file_pressure(
     path: Path, header: list[str], rows: list[list[str]], given: float | None
 ) -> float | None:
@@ -199,16 +188,7 @@ def _file_pressure(
             "give one of them"
         )
     column = _columns(path, header, rows, [PRESSURE_COLUMN])[PRESSURE_COLUMN]
-    median = float(np.median(column))
-    check_pressure(f"{path}: column {PRESSURE_COLUMN} (Pa)", median)
-    worst = int(np.argmax(np.abs(column - median)))
-    if abs(column[worst] - median) > PRESSURE_SPREAD * median:
-        raise ParameterError(
-            f"{path}: row {worst + 2}, column {PRESSURE_COLUMN}: {column[worst]:g} Pa is more than "
-            f"{100 * PRESSURE_SPREAD:g} % from the file's median {median:g} Pa; one file must "
-            "hold one pressure (split it)"
-        )
-    return median
+    return column_pressure(path, column, range(2, len(column) + 2))
 
 
 def _check_ranges(path: Path, data: dict[str, np.ndarray], columns: Sequence[str]) -> None:

@@ -279,16 +279,45 @@ def resample(inputs: rig.RigInputs, dt: float) -> rig.RigInputs:
     def at(x: np.ndarray) -> np.ndarray:
         return np.interp(t, inputs.t, x)
 
-    return rig.RigInputs(t, at(inputs.v_x), at(inputs.v_y), at(inputs.omega), at(inputs.wheel_load))
+    return rig.RigInputs(
+        t, at(inputs.v_x), at(inputs.v_y), at(inputs.omega), at(inputs.wheel_load), inputs.pressure
+    )
+
+
+def _replay_pressure(
+    args: argparse.Namespace, tyre: TyreParams, recorded: float | None
+) -> float | None:
+    """The pressure (Pa) ``rig csv`` replays a file at: ``--pressure-bar``, else the file's own
+    ``pressure`` column (``recorded``, Pa), else None (the tyre file's nominal). A file
+    recorded at one pressure is not replayed at another without a word: where the two differ
+    by more than :data:`hohenheim.rig.PRESSURE_SPREAD`, a line says so."""
+    given = pressure_option(args, tyre)
+    if recorded is None:
+        return given
+    if given is None:
+        low, high = tyre.pressure_range()
+        if math.isfinite(low) and not low <= recorded <= high:
+            raise UserError(
+                f"{args.file}: column pressure {recorded / PA_PER_BAR:g} bar lies outside the "
+                f"tyre {tyre.source}'s tables ({low / PA_PER_BAR:g} to {high / PA_PER_BAR:g} "
+                "bar); give --pressure-bar to replay it at another pressure"
+            )
+        return recorded if math.isfinite(low) else None
+    if abs(given - recorded) > rig.PRESSURE_SPREAD * recorded:
+        print(
+            f"note: {args.file} was recorded at {recorded / PA_PER_BAR:g} bar (its column "
+            f"pressure); replayed at {given / PA_PER_BAR:g} bar (--pressure-bar)"
+        )
+    return given
 
 
 def cmd_csv(args: argparse.Namespace) -> int:
     """``rig csv``: replay a measurement file (t, v_x, v_y, omega, F_z in SI units)."""
     check_folder(args.out)  # before any work
     tyre = load_tyre_option(args.tyre)
-    pressure = pressure_option(args, tyre)
-    pressure, soil = soil_setup(args, tyre, pressure)
     inputs = rig.read_measurement(args.file)
+    pressure = _replay_pressure(args, tyre, inputs.pressure)
+    pressure, soil = soil_setup(args, tyre, pressure)
     if args.dt is not None:
         dt = check_range("--dt", args.dt, 0.0, 0.05, "s", low_open=True)
         _check_samples(float(inputs.t[-1] - inputs.t[0]), dt)

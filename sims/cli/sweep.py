@@ -184,6 +184,11 @@ def _check_early(args: argparse.Namespace) -> None:
         check_scheduler_address(args.scheduler)
     if args.resume and args.overwrite:
         raise UserError("--resume and --overwrite exclude each other: continue or replace")
+    if args.runup and args.vary:
+        raise UserError(
+            "--runup drives one tractor through the speeds; --vary needs the point sweep: leave "
+            "one of them out"
+        )
 
 
 #: Keys whose values only excite the tractor (the runout), leaving its modes as they are.
@@ -267,6 +272,10 @@ def run(args: argparse.Namespace) -> int:
     _check_early(args)
     scenario = load_scenario(args.scenario, args.overrides)
     speeds = parse_speeds(args.speeds_kmh)
+    if args.runup and len(speeds) < 2:
+        raise UserError(
+            f"--runup --speeds-kmh {args.speeds_kmh}: a run-up needs a range of speeds (e.g. 20:60)"
+        )
     overrides = _base_overrides(args, scenario)
     scenario = load_scenario(args.scenario, overrides)
     varies = [parse_vary(v, scenario) for v in args.vary]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 
 import numpy as np
 import pytest
@@ -166,6 +167,31 @@ def test_csv_round_trip_gives_the_same_forces(rear, tmp_path):
     for column in ("F_x", "F_y", "f_x", "f_y"):
         np.testing.assert_allclose(replayed[column], direct[column], rtol=1e-9, atol=1e-9)
     assert np.max(direct["F_y"]) > 1000.0
+
+
+@pytest.mark.parametrize(
+    ("pressures", "result"),
+    [
+        (None, None),
+        (["0.8e5", "0.8e5", "0.81e5"], 0.8e5),
+        (["0.8e5", "nan", "0.8e5"], "row 3, column pressure: 'nan' is not a finite number"),
+        (["-5", "-5", "-5"], "column pressure (Pa): inflation pressure"),
+        (["0.8e5", "0.8e5", "1.2e5"], "row 4, column pressure: 120000 Pa is more than 5 %"),
+    ],
+)
+def test_a_measurements_pressure_column(tmp_path, pressures, result):
+    """A file's ``pressure`` column (Pa): its median, checked as the fit checks it."""
+    path = tmp_path / "measured.csv"
+    header = "t,v_x,v_y,omega,F_z" + (",pressure" if pressures else "")
+    rows = [f"{0.01 * i},0.5,0,0.6,20000" for i in range(3)]
+    if pressures:
+        rows = [f"{row},{p}" for row, p in zip(rows, pressures, strict=True)]
+    path.write_text("\n".join([header, *rows]) + "\n")
+    if isinstance(result, str):
+        with pytest.raises(ParameterError, match=re.escape(result)):
+            rig.read_measurement(path)
+    else:
+        assert rig.read_measurement(path).pressure == result
 
 
 def test_rig_run_outputs_are_consistent(rear):

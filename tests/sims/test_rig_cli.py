@@ -92,6 +92,27 @@ def test_csv_replays_a_measurement(tmp_path: Path) -> None:
     assert len(read_timeseries(resampled)["t"]) == 2 * len(inputs.t) - 1
 
 
+def test_csv_replays_a_file_at_the_pressure_it_was_recorded_at(tmp_path: Path, capsys) -> None:
+    """A rig file recorded at 0.8 bar carries its column pressure: replayed without
+    --pressure-bar it gives back the forces recorded (the same kernel, the same inputs), not
+    those at the tyre file's nominal 1.2 bar; with --pressure-bar a line says it differs."""
+    recorded = tmp_path / "at-0.8"
+    argv = ["rig", "steer-ramp", "--pressure-bar", "0.8", "--hold-s", "0", "--out"]
+    assert main([*argv, str(recorded)]) == 0
+    measured = read_timeseries(recorded)
+    assert np.all(measured["pressure"] == 0.8e5)
+    replayed = tmp_path / "replayed"
+    assert main(["rig", "csv", str(recorded / "timeseries.csv"), "--out", str(replayed)]) == 0
+    assert "0.8 bar" in capsys.readouterr().out
+    again = read_timeseries(replayed)
+    np.testing.assert_allclose(again["F_y"], measured["F_y"], rtol=1e-6, atol=1e-3)
+    nominal = tmp_path / "nominal"
+    argv = ["rig", "csv", str(recorded / "timeseries.csv"), "--pressure-bar", "1.2", "--out"]
+    assert main([*argv, str(nominal)]) == 0
+    assert "was recorded at 0.8 bar" in capsys.readouterr().out
+    assert np.max(np.abs(read_timeseries(nominal)["F_y"] - measured["F_y"])) > 10.0
+
+
 def run_error(argv: list[str], capsys) -> str:
     assert main(argv) == 2
     err = capsys.readouterr().err

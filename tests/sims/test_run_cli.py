@@ -168,9 +168,15 @@ def test_ctrl_c_keeps_the_rows_done_so_far(tmp_path: Path, monkeypatch) -> None:
             ["sweep", "runout", "--runup", "--speeds-kmh", "20:30", "--runup-duration-s", "nan"],
             "--runup-duration-s = nan: out of range; allowed 10 to",
         ),
+        # Not silently ignored: a run-up has no --vary and needs a range of speeds.
+        (
+            ["sweep", "runout", "--runup", "--speeds-kmh", "20:30", "--vary", "speed_kmh=1,2"],
+            "--runup drives one tractor through the speeds; --vary needs the point sweep",
+        ),
+        (["sweep", "runout", "--runup", "--speeds-kmh", "30"], "a run-up needs a range"),
     ],
 )
-def test_time_options_out_of_range_name_the_option_not_the_scenario_file(
+def test_bad_time_and_run_up_options_name_the_option_not_the_scenario_file(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], words: list[str], said: str
 ) -> None:
     out = tmp_path / ("x.mp4" if words[0] == "render" else "out")
