@@ -269,6 +269,11 @@ def iso8608(
 PROFILE_COLUMNS = ("distance", "left", "right")
 
 
+#: The largest profile height (m) either way: a track or a field is within metres of its
+#: start (a file in mm read as metres, 1000 times too high, is caught here).
+MAX_PROFILE_HEIGHT = 10.0
+
+
 def _read_profile_rows(path: Path) -> np.ndarray:
     """Rows of (distance, left, right) from a CSV file, validated; shape (n, 3), metres."""
     text = read_text(path, "profile", TerrainError)  # UTF-8, a byte-order mark accepted
@@ -320,6 +325,11 @@ def _parse_profile_row(
         if not math.isfinite(number):
             raise TerrainError(
                 f"{path}, line {line}: column '{name}' has non-numeric value {text!r}"
+            )
+        if name != "distance" and abs(number) > MAX_PROFILE_HEIGHT:
+            raise TerrainError(
+                f"{path}, line {line}: column '{name}' = {number:g} m is out of range; allowed "
+                f"-{MAX_PROFILE_HEIGHT:g} to {MAX_PROFILE_HEIGHT:g} m (heights in metres)"
             )
         parsed.append(number)
     return line, (parsed[0], parsed[1], parsed[2])

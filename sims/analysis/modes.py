@@ -337,7 +337,11 @@ def linearise(
 def continuous_eigenvalues(A: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues ``s = log(lambda)/dt`` (1/s) of the discrete ``A`` and the eigenvectors."""
     lam, vec = np.linalg.eig(A)
-    s = np.log(lam.astype(complex)) / dt
+    # A zero eigenvalue (a state the step wipes out, e.g. the tyre deflections without grip)
+    # is a mode that dies at once: s = -inf, no warning.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.log(lam.astype(complex)) / dt
+    s[lam == 0] = complex(-math.inf, 0.0)
     return s, vec
 
 

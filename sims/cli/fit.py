@@ -38,8 +38,18 @@ if TYPE_CHECKING:
 # when the command line starts.
 
 
-def _split(values: Sequence[str] | None) -> list[str]:
-    return [item.strip() for text in values or [] for item in text.split(",") if item.strip()]
+def _split(values: Sequence[str] | None, option: str) -> list[str]:
+    """The comma-separated items of every ``option`` given; an empty item (``--params ''``,
+    ``c1y,``) is an error, not left out (an empty ``--params`` would fit the default set)."""
+    items = []
+    for text in values or []:
+        for number, item in enumerate(text.split(","), start=1):
+            if not item.strip():
+                raise UserError(
+                    f"{option} {text!r}: item {number} is empty; give comma-separated names"
+                )
+            items.append(item.strip())
+    return items
 
 
 def _assignment(option: str, text: str, value_required: bool) -> tuple[str, float | None]:
@@ -89,7 +99,7 @@ def read_files(texts: Sequence[str]) -> list[Measurement]:
 
 def _tables(values: Sequence[str] | None) -> dict[str, list[str] | None]:
     tables: dict[str, list[str] | None] = {}
-    for item in _split(values):
+    for item in _split(values, "--table"):
         name, _, axes = item.partition("=")
         tables[name.strip()] = [a.strip() for a in axes.split("+")] if axes.strip() else None
     return tables
@@ -209,9 +219,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
     tables = _tables(args.table)
     if not tables and (args.load_nodes_kn or args.pressure_nodes_bar):
         raise UserError("--load-nodes-kn and --pressure-nodes-bar set the nodes of --table")
-    fix = dict(_assignment("--fix", t, False) for t in _split(args.fix))
-    start = dict(_assignment("--start", t, True) for t in _split(args.start))
-    params = _split(args.params) or None
+    fix = dict(_assignment("--fix", t, False) for t in _split(args.fix, "--fix"))
+    start = dict(_assignment("--start", t, True) for t in _split(args.start, "--start"))
+    params = _split(args.params, "--params") or None
     result = fit(
         measurements,
         tyre,

@@ -72,7 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="print a tyre file's parameters with units and sources",
         formatter_class=Formatter,
     )
-    show.add_argument("tyre", help="shipped tyre name or TOML path")
+    show.add_argument("tyre", metavar="TYRE", help="shipped tyre name or TOML path")
     show.set_defaults(func=run_show)
     compare = actions.add_parser(
         "compare",
@@ -103,10 +103,11 @@ def run_new(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load(name_or_path: str) -> TyreParams:
+def _load(name_or_path: str, argument: str) -> TyreParams:
+    """The tyre of a positional ``argument`` (its name in the usage: ``TYRE``, ``A``, ``B``)."""
     from sims.cli.rig import load_tyre_option
 
-    return load_tyre_option(name_or_path)
+    return load_tyre_option(name_or_path, argument)
 
 
 def _keys() -> list[tuple[str, str]]:
@@ -160,7 +161,7 @@ def _axes(tyre: TyreParams, name: str) -> str:
 
 def run_show(args: argparse.Namespace) -> int:
     """Print every parameter with unit, dependence and source."""
-    tyre = _load(args.tyre)
+    tyre = _load(args.tyre, "argument TYRE")
     sources = _sources(tyre)
     print(f"{tyre.name} ({tyre.source}): {_operating(tyre)}")
     for name, unit in _keys():
@@ -176,7 +177,7 @@ def run_show(args: argparse.Namespace) -> int:
 
 def run_compare(args: argparse.Namespace) -> int:
     """Print both tyres' parameters and the ratio B/A."""
-    first, second = _load(args.first), _load(args.second)
+    first, second = _load(args.first, "argument A"), _load(args.second, "argument B")
     print(f"A: {first.name} ({first.source}): {_operating(first)}")
     print(f"B: {second.name} ({second.source}): {_operating(second)}")
     print(f"  {'parameter':32s} {'A':>12s} {'B':>12s} {'B/A':>8s} unit")

@@ -57,12 +57,18 @@ def test_compare_prints_the_ratio(estimated: Path, capsys) -> None:
         (["new", "18.4-38"], "bias-ply"),
         (["new", "650/65R38", "--pressure-bar", "20"], "pressure 20 bar is out of range"),
         (["new", "650/65R38", "--loads-n", "1e4,x"], "--loads-n"),
-        (["show", "no-such-tyre"], "no-such-tyre"),
+        (["show", "no-such-tyre"], "argument TYRE no-such-tyre: unknown tyre"),
+        (["compare", "520-70R38", "no-such-tyre"], "argument B no-such-tyre: unknown tyre"),
+        (["new", "650/65R38", "--pressure-bar", "10"], None),  # in range: its nodes kept inside
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(argv, expected, tmp_path: Path, capsys) -> None:
+    """Bad input is one line naming the argument; valid input at a range's end is not refused."""
     if argv[0] == "new":
         argv = [*argv, "--out", str(tmp_path / "x.toml")]
+    if expected is None:  # valid input, not refused
+        assert main(["tyre", *argv]) == 0
+        return
     assert main(["tyre", *argv]) == 2
     err = capsys.readouterr().err
     assert expected in err and "Traceback" not in err
