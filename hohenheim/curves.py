@@ -262,11 +262,26 @@ class TabulatedCurve:
         xs = np.asarray(self.xs, dtype=float)
         ys = np.asarray(self.ratios, dtype=float)
         if len(xs) < 2 or len(xs) != len(ys):
-            raise ValueError("a tabulated curve needs at least 2 points of equal length lists")
+            raise ValueError(
+                "a tabulated curve needs at least 2 points of equal length lists "
+                f"(got {len(xs)} and {len(ys)} values)"
+            )
+        bad = np.flatnonzero(~(np.isfinite(xs) & np.isfinite(ys)))
+        if bad.size:
+            k = int(bad[0])
+            raise ValueError(
+                f"a tabulated curve's point {k + 1} ({xs[k]:g}, {ys[k]:g}) is not finite"
+            )
         if xs[0] != 0.0 or ys[0] != 0.0:
             raise ValueError("a tabulated curve must start at (0, 0)")
-        if np.any(np.diff(xs) <= 0.0) or np.any(np.diff(ys) <= 0.0):
-            raise ValueError("a tabulated curve must be strictly increasing in both columns")
+        falling = np.flatnonzero((np.diff(xs) <= 0.0) | (np.diff(ys) <= 0.0))
+        if falling.size:
+            k = int(falling[0]) + 1
+            raise ValueError(
+                "a tabulated curve must be strictly increasing in both columns (a curve that "
+                f"peaks and falls is not taken): point {k + 1} ({xs[k]:g}, {ys[k]:g}) does not "
+                f"rise above point {k} ({xs[k - 1]:g}, {ys[k - 1]:g})"
+            )
         object.__setattr__(self, "_slopes", pchip_slopes(xs, ys))
 
     @property

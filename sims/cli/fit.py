@@ -75,8 +75,18 @@ def file_argument(text: str) -> tuple[str, float | None]:
     """``DATA.csv`` or ``DATA.csv@1.6bar``: the path and the pressure (Pa; None where not
     given). A path that exists as written is taken whole."""
     match = _AT_BAR.match(text)
-    if match is None or Path(text).exists():
+    if Path(text).exists():
         return text, None
+    if match is None:
+        head, at, _ = text.rpartition("@")
+        if at and Path(head).exists():  # a pressure meant, its unit or number wrong
+            raise UserError(
+                f"{text}: not a file, and {text[len(head) + 1 :]!r} is not a pressure; write the "
+                "file's inflation pressure as DATA.csv@1.6bar"
+            )
+        return text, None
+    if "@" in match.group("path") and not Path(match.group("path")).exists():
+        raise UserError(f"{text}: one pressure per file, written DATA.csv@1.6bar")
     raw = match.group("bar").strip()
     try:
         bar = float(raw)

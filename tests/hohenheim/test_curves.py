@@ -111,20 +111,22 @@ def test_tabulated_is_held_beyond_the_last_point():
 
 
 @pytest.mark.parametrize(
-    ("xs", "ys"),
+    ("xs", "ys", "said"),
     [
-        ((0.0, 0.2, 0.1), (0.0, 0.5, 0.6)),
-        ((0.0, 0.1, 0.2), (0.0, 0.6, 0.5)),
-        ((0.0, 0.1, 0.2), (0.0, 0.5, 0.5)),
-        ((0.1, 0.2, 0.3), (0.0, 0.5, 0.6)),
-        ((0.0, 0.1, 0.2), (0.1, 0.5, 0.6)),
-        ((0.0,), (0.0,)),
-        ((0.0, 0.1), (0.0, 0.5, 0.6)),
+        ((0.0, 0.2, 0.1), (0.0, 0.5, 0.6), "point 3 (0.1, 0.6) does not rise above point 2"),
+        ((0.0, 0.1, 0.2), (0.0, 0.6, 0.5), "point 3 (0.2, 0.5) does not rise"),
+        ((0.0, 0.1, 0.2), (0.0, 0.5, 0.5), "strictly increasing"),
+        ((0.1, 0.2, 0.3), (0.0, 0.5, 0.6), "start at (0, 0)"),
+        ((0.0, 0.1, 0.2), (0.1, 0.5, 0.6), "start at (0, 0)"),
+        ((0.0,), (0.0,), "at least 2 points"),
+        ((0.0, 0.1), (0.0, 0.5, 0.6), "(got 2 and 3 values)"),
+        ((0.0, math.nan, 0.2), (0.0, 0.5, 0.6), "point 2 (nan, 0.5) is not finite"),
     ],
 )
-def test_tabulated_rejects_bad_tables(xs, ys):
-    with pytest.raises(ValueError):
+def test_tabulated_rejects_bad_tables_saying_where(xs, ys, said):
+    with pytest.raises(ValueError) as err:
         TabulatedCurve(xs, ys)
+    assert said in str(err.value)
 
 
 def test_table_inverse_inverts_table_ratio():

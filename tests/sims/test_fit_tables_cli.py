@@ -78,6 +78,10 @@ def test_a_pressure_outside_its_range_is_one_line(ramps, tmp_path, capsys) -> No
     _one_line(capsys, "column pressure (Pa): inflation pressure 0.05 bar (5000 Pa) is out of range")
     assert main(["fit", f"{path}@high bar", "--tyre", CONSTANT, "--out", str(tmp_path)]) == 2
     _one_line(capsys, "'high' is not a pressure")
+    # A pressure without its unit, or two of them: said so, not "cannot read the file".
+    for suffix, said in (("@1.2", "'1.2' is not a pressure"), ("@1.2bar@1.6bar", "one pressure")):
+        assert main(["fit", f"{path}{suffix}", "--tyre", CONSTANT, "--out", str(tmp_path)]) == 2
+        _one_line(capsys, said)
     # Outside the pressure nodes of the table asked for (it would be read clamped).
     argv = ["fit", *[_arg(p, pressure) for (_, pressure), p in ramps.items()], "--tyre", CONSTANT]
     argv += ["--table", "mu_y", "--pressure-nodes-bar", "0.8,1.2", "--out", str(tmp_path)]
