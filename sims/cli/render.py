@@ -138,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None and args.still is None:
         raise UserError("render: give --out FILE.mp4 (or .gif) and/or --still FILE.png")
+    if args.still_at_s is not None and args.still is None:
+        raise UserError("--still-at-s: it sets the time of --still FILE.png; give --still too")
     for option, path, suffixes in (
         ("--out", args.out, (".mp4", ".gif")),
         ("--still", args.still, (".png",)),

@@ -15,9 +15,10 @@ import math
 from pathlib import Path
 
 from hohenheim.parameter_tables import PA_PER_BAR
-from hohenheim.params import OPTIONAL, SCHEMA, TyreParams
+from hohenheim.params import OPTIONAL, SCHEMA, ParameterError, TyreParams
 from sims.cli.arguments import check_writable
 from sims.cli.help import Formatter, command_description
+from sims.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -84,6 +85,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     compare.set_defaults(func=run_compare)
 
 
+#: How :func:`hohenheim.estimate.conditions`' errors start, and the option each is about.
+CONDITION_OPTIONS = (
+    ("pressure nodes", "--pressures-bar"),
+    ("load nodes", "--loads-n"),
+    ("pressure ", "--pressure-bar"),
+    ("load ", "--load-n"),
+)
+
+
 def run_new(args: argparse.Namespace) -> int:
     """Write the estimated tyre file."""
     from hohenheim.estimate import estimate_text
@@ -91,13 +101,20 @@ def run_new(args: argparse.Namespace) -> int:
 
     out = check_writable(args.out, "--out")
     pressure = None if args.pressure_bar is None else args.pressure_bar * PA_PER_BAR
-    text = estimate_text(
-        args.size,
-        pressure=pressure,
-        load=args.load_n,
-        pressures=_nodes("--pressures-bar", args.pressures_bar, PA_PER_BAR),
-        loads=_nodes("--loads-n", args.loads_n, 1.0),
-    )
+    try:
+        text = estimate_text(
+            args.size,
+            pressure=pressure,
+            load=args.load_n,
+            pressures=_nodes("--pressures-bar", args.pressures_bar, PA_PER_BAR),
+            loads=_nodes("--loads-n", args.loads_n, 1.0),
+        )
+    except ParameterError as err:  # the conditions' errors name the option they came from
+        message = str(err)
+        for start, option in CONDITION_OPTIONS:
+            if message.startswith(start):
+                raise UserError(f"{option}: {message}") from None
+        raise
     out.write_text(text)
     print(f"{args.size}: wrote {out} (every value an estimate or assumption, source beside it)")
     return 0

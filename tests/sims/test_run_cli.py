@@ -174,6 +174,7 @@ def test_ctrl_c_keeps_the_rows_done_so_far(tmp_path: Path, monkeypatch) -> None:
             "--runup drives one tractor through the speeds; --vary needs the point sweep",
         ),
         (["sweep", "runout", "--runup", "--speeds-kmh", "30"], "a run-up needs a range"),
+        (["render", "runout", "--still-at-s", "0.1"], "--still-at-s: it sets the time of --still"),
     ],
 )
 def test_bad_time_and_run_up_options_name_the_option_not_the_scenario_file(
