@@ -366,6 +366,11 @@ def _run_sweep_locked(
     # Connect before any file changes: an unreachable scheduler leaves the folder as it was.
     executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(jobs, say)
     out.mkdir(parents=True, exist_ok=True)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(
+            f"{folder}: is a file, where the sweep keeps its point files; move it or choose "
+            "another --out"
+        )
     folder.mkdir(exist_ok=True)
     results: dict[str, dict[str, Any]] = {}
     if resume:

@@ -126,6 +126,13 @@ def test_a_key_varied_and_measured_is_in_sweep_csv_once_as_set_and_once_as_measu
     assert float(row["drawbar_pull_n"]) == 4990.5
 
 
+def test_a_file_where_the_point_files_go_is_one_clear_error(tmp_path: Path) -> None:
+    (tmp_path / "points").write_text("not a folder\n")
+    with pytest.raises(UserError, match="points: is a file, where the sweep keeps its point"):
+        run_sweep("runout", SHORT, grid([30.0], []), tmp_path, jobs=1)
+    assert (tmp_path / "points").read_text() == "not a folder\n"
+
+
 def test_a_failing_point_is_recorded_while_the_others_finish(tmp_path: Path) -> None:
     points = grid([30.0], [("tyres.rear.file", ["520-70R38", "no-such-tyre"])])
     result = run_sweep("runout", SHORT, points, tmp_path, jobs=1)
