@@ -191,11 +191,20 @@ def _file_pressure(
     return column_pressure(path, column, range(2, len(column) + 2))
 
 
+#: The vertical positions' ranges (m): a tyre's unloaded radius is under 2 m (the tyre
+#: files' range), so neither its deflection nor its hub height can exceed it much.
+VERTICAL_RANGES: dict[str, tuple[float, float, str]] = {
+    "deflection": (-2.0, 2.0, "m"),
+    "hub_height": (0.0, 4.0, "m"),
+}
+
+
 def _check_ranges(path: Path, data: dict[str, np.ndarray], columns: Sequence[str]) -> None:
     """Every value of ``columns`` within the range the rig takes
-    (:data:`hohenheim.rig.MEASUREMENT_RANGES`); else an error naming file, row and column."""
+    (:data:`hohenheim.rig.MEASUREMENT_RANGES`, :data:`VERTICAL_RANGES`); else an error naming
+    file, row and column."""
     for name in columns:
-        low, high, unit = MEASUREMENT_RANGES[name]
+        low, high, unit = {**MEASUREMENT_RANGES, **VERTICAL_RANGES}[name]
         outside = (data[name] < low) | (data[name] > high)
         if np.any(outside):
             row = int(np.argmax(outside))
@@ -231,7 +240,7 @@ def read_measurement(path: str | Path, pressure: float | None = None) -> Measure
     data = _columns(path, header, rows, wanted)
     t = data["t"]
     _check_time(path, t)
-    _check_ranges(path, data, ["F_z"])
+    _check_ranges(path, data, ["F_z", position])
     return Measurement(
         path,
         kind,

@@ -96,6 +96,8 @@ ROWS = "0,0.5,0,0.6,2e4,0\n0.002,0.5,0,0.6,2e4,10\n0.004,0.5,0,0.6,2e4,20\n"
          "cannot be fixed and fitted at once"),
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--start", "c1y=-5"], "out of range"),
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--weights", "1,2"], "one each"),
+        ("t,deflection,F_z\n0,0.0,0\n0.01,-5,4500\n0.02,0.02,9000\n", ["--params", "c_z"],
+         "row 3, column deflection = -5 m is out of range; allowed -2 to 2 m"),
         # An empty list item is refused, not dropped (--params '' fitted the default set).
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--params", ""], "--params '': item 1 is empty"),
         ("t,v_x,v_y,omega,F_z,F_y\n" + ROWS, ["--params", "c1y,"], "item 2 is empty"),
