@@ -52,13 +52,18 @@ def _holder_text(path: Path) -> str:
 #: recording. Both write ``summary.json``, so neither may write into the other's folder.
 OUTPUT_MARKS = {
     "sweep": ("sweep.json", "points"),
-    "run": ("timeseries.csv", "timeseries.parquet"),
+    "run": (
+        "timeseries.csv",
+        "timeseries.parquet",
+        "timeseries.csv.partial",
+        "timeseries.parquet.partial",
+    ),
 }
 
 
 def other_output(folder: Path, command: str) -> str | None:
     """``"a sweep (sweep.json)"`` if ``folder`` holds the output of the command other than
-    ``command`` (``"run"`` or ``"sweep"``), else None."""
+    ``command`` (``"run"`` or ``"sweep"``; the rig's recordings count as a run's), else None."""
     for other, marks in OUTPUT_MARKS.items():
         if other != command:
             for mark in marks:

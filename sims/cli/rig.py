@@ -59,6 +59,21 @@ def check_range(
     return value
 
 
+def _out_folder(out: Path) -> Path:
+    """``--out`` checked (:func:`sims.cli.arguments.check_folder`) and not a sweep's folder,
+    whose ``summary.json`` the rig's would replace."""
+    from sims.outputs import other_output
+
+    check_folder(out)
+    other = other_output(out, "run")
+    if other:
+        raise UserError(
+            f"--out {out}: holds {other}; the rig would replace its summary.json: choose another "
+            "--out"
+        )
+    return out
+
+
 def load_tyre_option(name_or_path: str, option: str = "--tyre") -> TyreParams:
     """The tyre named by ``option`` (shipped name or TOML path); an error names the option
     and the file once."""
@@ -221,7 +236,7 @@ def _report(title: str, lines: list[str], paths: tuple[Path, Path]) -> None:
 
 def cmd_steer_ramp(args: argparse.Namespace) -> int:
     """``rig steer-ramp``: pulled wheel, slip angle ramped at a steering rate, then held."""
-    check_folder(args.out)  # before any work
+    _out_folder(args.out)  # before any work
     tyre, load, dt, pressure, soil = _common(args)
     speed = _speed(args.speed_kmh)
     rate = check_range("--steer-rate-deg-s", args.steer_rate_deg_s, 0.0, 360.0, "deg/s", True)
@@ -246,7 +261,7 @@ def cmd_steer_ramp(args: argparse.Namespace) -> int:
 
 def cmd_slip_sweep(args: argparse.Namespace) -> int:
     """``rig slip-sweep``: constant slip angle, slip swept linearly in time."""
-    check_folder(args.out)  # before any work
+    _out_folder(args.out)  # before any work
     tyre, load, dt, pressure, soil = _common(args)
     speed = _speed(args.speed_kmh)
     angle = check_range("--slip-angle-deg", args.slip_angle_deg, -80.0, 80.0, "deg")
@@ -313,7 +328,7 @@ def _replay_pressure(
 
 def cmd_csv(args: argparse.Namespace) -> int:
     """``rig csv``: replay a measurement file (t, v_x, v_y, omega, F_z in SI units)."""
-    check_folder(args.out)  # before any work
+    _out_folder(args.out)  # before any work
     tyre = load_tyre_option(args.tyre)
     inputs = rig.read_measurement(args.file)
     pressure = _replay_pressure(args, tyre, inputs.pressure)
@@ -354,7 +369,7 @@ def cmd_cleat(args: argparse.Namespace) -> int:
     from sims.recording import SUMMARY_NAME, open_writer
     from sims.viz.cleat_plot import plot_cleat  # matplotlib only when plotting
 
-    check_folder(args.out)  # before any work
+    _out_folder(args.out)  # before any work
     tyre, load, dt, _, soil = _common(args)
     if soil is not None:
         raise UserError("rig cleat: --soil: the cleat stands on rigid ground; leave the soil out")

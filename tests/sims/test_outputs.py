@@ -514,6 +514,12 @@ def test_the_next_writer_removes_the_temporary_files_a_killed_one_left(tmp_path:
         ("sweep.json", ["run", "runout", "--no-plots", "--duration-s", "0.1"], "holds a sweep"),
         ("points", ["run", "runout", "--no-plots", "--duration-s", "0.1"], "holds a sweep"),
         ("timeseries.csv", ["sweep", "runout", "--speeds-kmh", "30", "--no-modes"], "holds a run"),
+        (
+            "timeseries.csv.partial",  # a killed run's
+            ["sweep", "runout", "--speeds-kmh", "30", "--no-modes"],
+            "holds a run",
+        ),
+        ("sweep.json", ["rig", "steer-ramp", "--hold-s", "0"], "the rig would replace"),
     ],
 )
 def test_run_and_sweep_do_not_write_into_each_others_folder(
