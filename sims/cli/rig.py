@@ -178,7 +178,6 @@ def write_outputs(
     the time series' and the plot's paths. The inflation ``pressure`` (Pa) of the run, if
     any, goes into both: the column ``pressure`` (which ``tractor-sim fit`` reads) and
     ``pressure_pa``."""
-    from hohenheim.fit.measurement import PRESSURE_COLUMN
     from sims.outputs import write_atomic
     from sims.recording import RECORDING_KEY, SUMMARY_NAME, open_writer
     from sims.viz.rig_plot import plot_rig  # matplotlib only when plotting
@@ -186,11 +185,12 @@ def write_outputs(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "timeseries.csv"
-    columns, units = list(result.names), dict(rig.UNITS)
+    columns = list(result.names)
+    units = {c: rig.UNITS[c] for c in columns if c in rig.UNITS}  # of the columns written only
     data = [result.columns[c] for c in result.names]
     if pressure is not None:
-        columns.append(PRESSURE_COLUMN)
-        units[PRESSURE_COLUMN] = "Pa"
+        columns.append(rig.PRESSURE_COLUMN)
+        units[rig.PRESSURE_COLUMN] = "Pa"
         data.append(np.full(len(data[0]), float(pressure)))
     with open_writer(csv_path, columns, units) as writer:
         writer.write(np.column_stack(data))

@@ -4,6 +4,7 @@ subprocess; physics checked against the characteristic curve (analytical oracle)
 from __future__ import annotations
 
 import csv
+import json
 import math
 import subprocess
 import sys
@@ -34,6 +35,9 @@ def assert_outputs(folder: Path) -> dict[str, np.ndarray]:
     assert all(np.all(np.isfinite(v)) for v in series.values())
     png = (folder / "rig.png").read_bytes()
     assert png.startswith(PNG_MAGIC) and len(png) > 5000
+    # summary.json's units are those of the columns written (no soil units on the drum)
+    units = json.loads((folder / "summary.json").read_text())["units"]
+    assert set(units) == set(series)
     return series
 
 
