@@ -28,6 +28,12 @@ class Point:
         return ",".join(parts)
 
     @property
+    def combination(self) -> str:
+        """The identity of its varied values, hashable where a value is a list (a varied
+        ``drawbar_programme_n``): the points of one combination share it."""
+        return repr(self.values)
+
+    @property
     def file_name(self) -> str:
         """The point's result file name under ``points/``."""
         return hashlib.sha1(self.key.encode()).hexdigest()[:16] + ".json"
@@ -85,9 +91,9 @@ def merge_points(grid_points: Sequence[Point], extra: Sequence[Point]) -> list[P
     extra = [p for p in extra if p.key not in known]
     if not extra:
         return list(grid_points)
-    combos: dict[tuple, list[Point]] = {}
+    combos: dict[str, list[Point]] = {}
     for point in [*grid_points, *extra]:
-        combos.setdefault(point.values, []).append(point)
+        combos.setdefault(point.combination, []).append(point)
     return [p for pts in combos.values() for p in sorted(pts, key=lambda p: p.speed_kmh)]
 
 
@@ -102,9 +108,9 @@ class SweepResult:
 
 def combinations(result: SweepResult) -> list[tuple[dict[str, Any], list[Point]]]:
     """The varied-value combinations, each with its points in speed order."""
-    combos: dict[tuple, list[Point]] = {}
+    combos: dict[str, list[Point]] = {}
     for point in result.points:
-        combos.setdefault(point.values, []).append(point)
+        combos.setdefault(point.combination, []).append(point)
     return [
-        (dict(values), sorted(pts, key=lambda p: p.speed_kmh)) for values, pts in combos.items()
+        (dict(pts[0].values), sorted(pts, key=lambda p: p.speed_kmh)) for pts in combos.values()
     ]

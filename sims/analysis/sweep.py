@@ -261,7 +261,7 @@ def _speeds_text(points: list[Point]) -> str:
     """``"62, 64, 66 km/h"`` (at most eight speeds named) with the varied values if any."""
     speeds = sorted({p.speed_kmh for p in points})
     shown = ", ".join(f"{v:g}" for v in speeds[:8]) + (", ..." if len(speeds) > 8 else "")
-    combos = len({p.values for p in points})
+    combos = len({p.combination for p in points})
     return f"{shown} km/h" + (f" in {combos} combination(s)" if points[0].values else "")
 
 

@@ -31,14 +31,14 @@ def tractive_curves(result: SweepResult) -> list[dict[str, Any]]:
     ``values`` (those values), ``points`` (dicts of ``slip``, ``pull_n``, ``efficiency``,
     ``drawbar_power_w``, ordered by slip; failed points left out) and ``best`` (the point of
     the highest tractive efficiency, None without one)."""
-    curves: dict[tuple, list[dict[str, float]]] = {}
-    labels: dict[tuple, dict[str, Any]] = {}
+    curves: dict[tuple[float, str], list[dict[str, float]]] = {}
+    labels: dict[tuple[float, str], dict[str, Any]] = {}
     for point in result.points:
         r = result.results.get(point.key, {})
         if r.get("status") != "ok":
             continue
         others = tuple((k, v) for k, v in point.values if k != PULL_KEY)
-        key = (point.speed_kmh, others)
+        key = (point.speed_kmh, repr(others))  # hashable where a value is a list
         labels[key] = {"speed_kmh": point.speed_kmh, **dict(others)}
         curves.setdefault(key, []).append(
             {

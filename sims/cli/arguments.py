@@ -180,8 +180,29 @@ def parse_speeds(text: str) -> list[float]:
     return speeds
 
 
+def _top_level_items(text: str) -> list[str]:
+    """``text`` split at the commas outside brackets and quotes: ``"[[0,1e4]],[[0,2e4]]"`` is
+    two lists (list-valued keys such as ``drawbar_programme_n`` can be varied too)."""
+    items, depth, quote, start = [], 0, "", 0
+    for i, char in enumerate(text):
+        if quote:
+            quote = "" if char == quote else quote
+        elif char in "\"'":
+            quote = char
+        elif char == "[":
+            depth += 1
+        elif char == "]":
+            depth = max(depth - 1, 0)
+        elif char == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    items.append(text[start:])
+    return items
+
+
 def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[Any]]:
-    """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML scalars.
+    """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML values (a list
+    value in brackets: ``drawbar_programme_n=[[0,1e4]],[[0,2e4],[5,3e4]]``).
 
     With ``scenario`` every value is checked against the key's type and range, as ``--set``
     checks it, so that a bad value stops the sweep before its first point.
@@ -191,7 +212,7 @@ def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[A
     if "=" not in text:
         raise UserError(f"--vary {text!r}: expected KEY=V1,V2,...")
     key, raw = (part.strip() for part in text.split("=", 1))
-    items = [item.strip() for item in raw.split(",")]
+    items = [item.strip() for item in _top_level_items(raw)]
     if "" in items:
         raise UserError(
             f"--vary {text!r}: value {items.index('') + 1} of {key or 'KEY'} is empty; "

@@ -56,7 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="KEY=V1,V2",
-        help="another grid dimension, e.g. --vary tyres.rear.runout_mm=0,2,5 (repeatable)",
+        help="another grid dimension, e.g. --vary tyres.rear.runout_mm=0,2,5 (repeatable); a "
+        "list value in brackets: --vary 'drawbar_programme_n=[[0.1,1e4]],[[0.1,2e4]]'",
     )
     parser.add_argument(
         "--out",

@@ -46,6 +46,28 @@ def test_parse_speeds_and_vary() -> None:
         parse_vary("speed_kmh=1,2")
 
 
+def test_a_list_valued_key_can_be_varied(tmp_path: Path) -> None:
+    """``--vary drawbar_programme_n=[[0.1,1e4]],[[0.1,2e4]]``: the commas inside brackets do
+    not split the values; the sweep runs, groups and writes both (a list is no dict key)."""
+    from sims.analysis.grid import combinations
+    from sims.analysis.tractive import tractive_curves
+    from sims.scenario import load_scenario
+
+    key, values = parse_vary(
+        "drawbar_programme_n=[[0.1,10000]],[[0.1,20000],[1,30000]]", load_scenario("drawbar")
+    )
+    assert key == "drawbar_programme_n"
+    assert values == [[[0.1, 10000]], [[0.1, 20000], [1, 30000]]]
+    assert parse_vary('tractor="a,b",plough')[1] == ["a,b", "plough"]
+    points = grid([7.0], [(key, values)])
+    result = run_sweep("drawbar", ["duration_s=2", "settle_s=1"], points, tmp_path, jobs=1)
+    assert [r["status"] for r in result.results.values()] == ["ok", "ok"]
+    assert [v for v, _ in combinations(result)] == [{key: v} for v in values]
+    assert len(tractive_curves(result)) == 2
+    rows = read_csv(tmp_path / "sweep.csv")
+    assert [row[key] for row in rows] == ["[[0.1, 10000]]", "[[0.1, 20000], [1, 30000]]"]
+
+
 def test_grid_is_the_product_speeds_inner() -> None:
     points = grid([10.0, 20.0], [("a.b", [1, 2]), ("c.d", ["x", "y", "z"])])
     assert len(points) == 12
