@@ -349,12 +349,6 @@ class Scenario:
             (float(t), float(n)) for t, n in top["drawbar_programme_n"]
         )
         if not d["implement"]:
-            given = [f"draft.{k}" for k in ("width_m", "tools") if d[k]]
-            if given:  # it would act on nothing
-                raise UserError(
-                    f"{self.source}: {', '.join(given)} given without draft.implement; name the "
-                    'implement (e.g. draft.implement = "mouldboard-plough") or leave it out'
-                )
             return DrawbarLoad(programme)
         try:
             implement = load_implement(d["implement"])

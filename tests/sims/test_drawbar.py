@@ -245,9 +245,6 @@ def test_an_implement_without_its_width_or_unknown_is_an_error_naming_the_key(
         load_scenario("ploughing", ["draft.width_m=0"]).setup()
     with pytest.raises(UserError, match=r"draft\.tools is required"):
         load_scenario("ploughing", ["draft.implement=chisel-plough-point"]).setup()
-    # A width without an implement would act on nothing: said, not ignored.
-    with pytest.raises(UserError, match=r"draft\.width_m given without draft\.implement"):
-        load_scenario("runout", ["draft.width_m=3"]).setup()
     code = main(["run", "ploughing", "--set", "draft.implement=spade", "--no-plots"])
     err = capsys.readouterr().err
     assert code == 2 and "Traceback" not in err
