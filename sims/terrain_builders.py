@@ -269,9 +269,9 @@ def iso8608(
 PROFILE_COLUMNS = ("distance", "left", "right")
 
 
-#: The largest profile height (m) either way: a track or a field is within metres of its
-#: start (a file in mm read as metres, 1000 times too high, is caught here).
-MAX_PROFILE_HEIGHT = 10.0
+#: The largest profile height (m) either way: a long measured road may climb tens of metres,
+#: nothing the tractor drives on a hundred (absurd values, 1e9, are caught here).
+MAX_PROFILE_HEIGHT = 100.0
 
 
 def _read_profile_rows(path: Path) -> np.ndarray:

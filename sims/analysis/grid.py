@@ -58,7 +58,7 @@ def value_text(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return f"{value:g}"
+        return f"{value:.12g}"  # 5000.0 -> 5000, 0.1234567 and 0.1234568 told apart
     return str(value)
 
 

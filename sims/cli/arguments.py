@@ -142,9 +142,10 @@ def parse_speeds(text: str) -> list[float]:
             start, stop, step = parts
             if not all(math.isfinite(v) for v in parts) or step <= 0 or stop < start:
                 raise ValueError
-            count = int(math.floor((stop - start) / step + 1e-9)) + 1
+            quotient = (stop - start) / step  # inf where it overflows (0:1e300:1e-300)
+            count = int(math.floor(quotient + 1e-9)) + 1 if math.isfinite(quotient) else math.inf
             # Counted before the list is built (10:60:1e-9 would not end); checked below.
-            speeds = [round(start + i * step, 9) for i in range(min(count, MAX_SPEEDS + 1))]
+            speeds = [round(start + i * step, 9) for i in range(int(min(count, MAX_SPEEDS + 1)))]
         else:
             items = [x.strip() for x in text.split(",")]
             speeds = [float(x) if x else math.nan for x in items]

@@ -311,13 +311,22 @@ def _replay_pressure(
         return given
     if given is None:
         low, high = tyre.pressure_range()
-        if math.isfinite(low) and not low <= recorded <= high:
+        if not math.isfinite(low):  # no tables: the pressure still sets the sinkage on soil
+            return recorded
+        if low <= recorded <= high:
+            return recorded
+        edge = min(max(recorded, low), high)
+        if abs(recorded - edge) > rig.PRESSURE_SPREAD * edge:
             raise UserError(
                 f"{args.file}: column pressure {recorded / PA_PER_BAR:g} bar lies outside the "
                 f"tyre {tyre.source}'s tables ({low / PA_PER_BAR:g} to {high / PA_PER_BAR:g} "
                 "bar); give --pressure-bar to replay it at another pressure"
             )
-        return recorded if math.isfinite(low) else None
+        print(
+            f"note: {args.file} was recorded at {recorded / PA_PER_BAR:g} bar (its column "
+            f"pressure); replayed at {edge / PA_PER_BAR:g} bar, the end of the tyre's tables"
+        )
+        return edge
     if abs(given - recorded) > rig.PRESSURE_SPREAD * recorded:
         print(
             f"note: {args.file} was recorded at {recorded / PA_PER_BAR:g} bar (its column "

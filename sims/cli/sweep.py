@@ -277,6 +277,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(
             f"--runup --speeds-kmh {args.speeds_kmh}: a run-up needs a range of speeds (e.g. 20:60)"
         )
+    if args.runup:  # before the folder is made
+        seconds_option(
+            "--runup-duration-s", "duration_s", args.runup_duration_s, scenario.settle, 10.0
+        )
     overrides = _base_overrides(args, scenario)
     scenario = load_scenario(args.scenario, overrides)
     varies = [parse_vary(v, scenario) for v in args.vary]
@@ -293,8 +297,9 @@ def run(args: argparse.Namespace) -> int:
     other = None if ours else other_output(out, "sweep")
     if other:  # its summary.json would be replaced
         raise UserError(
-            f"--out {out}: holds {other}; a sweep would replace its summary.json: use another "
-            "--out, or --overwrite to replace it"
+            f"--out {out}: holds {other}; a sweep would replace its summary.json: choose "
+            "another --out (--overwrite writes the sweep into it all the same, the run's "
+            "summary.json lost)"
         )
     _check_combinations(scenario, varies)
     timings.mark("scenario, grid, checks")

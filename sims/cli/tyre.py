@@ -111,6 +111,10 @@ def run_new(args: argparse.Namespace) -> int:
         )
     except ParameterError as err:  # the conditions' errors name the option they came from
         message = str(err)
+        if " lies outside its table nodes" in message:  # the operating point and its nodes
+            what = "pressure" if message.startswith("pressure") else "load"
+            options = {"pressure": "--pressure-bar, --pressures-bar", "load": "--load-n, --loads-n"}
+            raise UserError(f"{options[what]}: {message}") from None
         for start, option in CONDITION_OPTIONS:
             if message.startswith(start):
                 raise UserError(f"{option}: {message}") from None

@@ -154,7 +154,7 @@ def test_bad_conditions_are_one_line(kwargs, message):
 
 
 @pytest.mark.parametrize(
-    ("pressure", "nodes"), [(10e5, (2 / 3 * 10e5, 10e5)), (0.15e5, (0.15e5, 0.2e5))]
+    ("pressure", "nodes"), [(10e5, (2 / 3 * 10e5, 10e5)), (0.14e5, (0.14e5, 4 / 3 * 0.14e5))]
 )
 def test_an_operating_pressure_at_an_end_of_the_range_keeps_its_inner_nodes(pressure, nodes):
     """The range is above 0.1 up to 10 bar: at its ends the default nodes (2/3, 1, 4/3 of the

@@ -15,6 +15,7 @@ import pytest
 
 from hohenheim import load_tyre, rig
 from sims.cli import main
+from sims.errors import UserError
 
 REQUIRED = ("t", "v_x", "v_y", "omega", "slip", "slip_angle_deg", "F_x", "F_y", "F_z")
 REQUIRED += ("f_x", "f_y")
@@ -115,6 +116,27 @@ def test_csv_replays_a_file_at_the_pressure_it_was_recorded_at(tmp_path: Path, c
     assert main([*argv, str(nominal)]) == 0
     assert "was recorded at 0.8 bar" in capsys.readouterr().out
     assert np.max(np.abs(read_timeseries(nominal)["F_y"] - measured["F_y"])) > 10.0
+
+
+def test_the_replay_pressure_of_a_files_column(capsys) -> None:
+    """``rig csv``'s pressure: the file's column, also for a tyre without tables (on soil it
+    sets the sinkage); a hair beyond the tables' end held at the end with a line; far beyond,
+    an error naming the file; --pressure-bar wins."""
+    import argparse
+
+    from sims.cli.rig import _replay_pressure
+
+    tabulated = load_tyre("520-70R38")
+    low, high = tabulated.pressure_range()
+    args = argparse.Namespace(pressure_bar=None, file="m.csv")
+    assert _replay_pressure(args, tabulated, 0.9e5) == 0.9e5
+    assert _replay_pressure(args, tabulated.without_tables(), 0.8e5) == 0.8e5
+    assert _replay_pressure(args, tabulated, high * 1.003) == high
+    assert "the end of the tyre's tables" in capsys.readouterr().out
+    with pytest.raises(UserError, match=r"m.csv: column pressure .* lies outside"):
+        _replay_pressure(args, tabulated, high * 1.2)
+    given = argparse.Namespace(pressure_bar=1.2, file="m.csv")
+    assert _replay_pressure(given, tabulated, 0.9e5) == 1.2e5
 
 
 def run_error(argv: list[str], capsys) -> str:

@@ -32,8 +32,8 @@ def test_parse_speeds_and_vary() -> None:
         with pytest.raises(UserError, match="speeds-kmh"):
             parse_speeds(bad)
     # Too many speeds are refused before they are listed (this would not end otherwise).
-    for many in ("10:60:1e-9", "10:1e12:1", "10:60:1e-12"):
-        with pytest.raises(UserError, match=r"e\+\d+ speeds; needs 1 to 10000"):
+    for many in ("10:60:1e-9", "10:1e12:1", "10:60:1e-12", "0:1e300:1e-300", "-1e308:1e308:1"):
+        with pytest.raises(UserError, match=r"(e\+\d+|inf) speeds; needs 1 to 10000"):
             parse_speeds(many)
     with pytest.raises(UserError, match="item 2 = 'nan' is not a finite speed"):
         parse_speeds("10,nan")

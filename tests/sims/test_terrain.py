@@ -306,7 +306,7 @@ def test_profile_csv_resamples_and_shifts(tmp_path: Path) -> None:
         ("distance,left,right\n0,0,0\n", r"fewer than 2 data rows"),
         ("", r"empty file"),
         ("distance,left,right\n0,0,0\n1,1e9,0\n", r"line 3: column 'left' = 1e\+09 m is out of"),
-        ("distance,left,right\n0,0,0\n1,0,-25\n", r"allowed -10 to 10 m"),
+        ("distance,left,right\n0,0,0\n1,0,-250\n", r"allowed -100 to 100 m"),
     ],
 )
 def test_profile_csv_errors_name_file_and_line(tmp_path: Path, text: str, message: str) -> None:
