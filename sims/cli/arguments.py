@@ -201,6 +201,15 @@ def _top_level_items(text: str) -> list[str]:
     return items
 
 
+def _same_value(value: Any) -> Any:
+    """``value`` with its numbers as floats (lists too), so equal values compare equal."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, list)):
+        return value
+    if isinstance(value, list):
+        return [_same_value(v) for v in value]
+    return float(value)
+
+
 def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[Any]]:
     """``"tyres.rear.runout_mm=0,2,5"`` -> (key, values), values read as TOML values (a list
     value in brackets: ``drawbar_programme_n=[[0,1e4]],[[0,2e4],[5,3e4]]``).
@@ -235,7 +244,7 @@ def parse_vary(text: str, scenario: Scenario | None = None) -> tuple[str, list[A
     dotted = f"{section}.{name}" if section else name
     if dotted == "speed_kmh":
         raise UserError("--vary speed_kmh: use --speeds-kmh for the speed")
-    if len(set(map(repr, values))) != len(values):
+    if len({repr(_same_value(v)) for v in values}) != len(values):  # 2 and 2.0 alike
         raise UserError(f"--vary {text!r}: a value is listed twice")
     return dotted, values
 

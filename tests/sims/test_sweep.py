@@ -59,6 +59,9 @@ def test_a_list_valued_key_can_be_varied(tmp_path: Path) -> None:
     assert key == "drawbar_programme_n"
     assert values == [[[0.1, 10000]], [[0.1, 20000], [1, 30000]]]
     assert parse_vary('tractor="a,b",plough')[1] == ["a,b", "plough"]
+    for twice in ("tyres.rear.runout_mm=2,2.0", "drawbar_programme_n=[[0.1,1e4]],[[0.1,10000]]"):
+        with pytest.raises(UserError, match="a value is listed twice"):
+            parse_vary(twice)
     points = grid([7.0], [(key, values)])
     result = run_sweep("drawbar", ["duration_s=2", "settle_s=1"], points, tmp_path, jobs=1)
     assert [r["status"] for r in result.results.values()] == ["ok", "ok"]
