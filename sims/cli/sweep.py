@@ -277,12 +277,12 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(
             f"--runup --speeds-kmh {args.speeds_kmh}: a run-up needs a range of speeds (e.g. 20:60)"
         )
-    if args.runup:  # before the folder is made
+    overrides = _base_overrides(args, scenario)
+    scenario = load_scenario(args.scenario, overrides)
+    if args.runup:  # after the settling time is known, before the folder is made
         seconds_option(
             "--runup-duration-s", "duration_s", args.runup_duration_s, scenario.settle, 10.0
         )
-    overrides = _base_overrides(args, scenario)
-    scenario = load_scenario(args.scenario, overrides)
     varies = [parse_vary(v, scenario) for v in args.vary]
     _check_distinct(varies)
     out = args.out or Path("out") / "sweep" / scenario.name
@@ -464,11 +464,8 @@ def _runup(scenario: Any, speeds: list[float], duration: float, out: Path, timin
     from sims.cli.progress import Progress
     from sims.outputs import write_atomic
 
-    if duration < 10:
-        raise UserError(f"--runup-duration-s = {duration:g}: must be >= 10 s")
-    low, high = min(speeds), max(speeds)
+    low, high = min(speeds), max(speeds)  # duration: checked by run (seconds_option)
     settle = scenario.settle
-    seconds_option("--runup-duration-s", "duration_s", duration, settle, 10.0)  # finite, in range
     run_scenario = scenario.with_overrides(
         {
             "speed_kmh": low,
