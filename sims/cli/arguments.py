@@ -131,6 +131,25 @@ def check_folder(path: Path, option: str = "--out") -> Path:
     return path
 
 
+def check_output_folder(
+    path: Path, command: str, writer: str, hint: str = "choose another --out", others: bool = True
+) -> Path:
+    """:func:`check_folder` for a command that writes ``summary.json`` (``command``: ``"run"``
+    or ``"sweep"``, the rig's counting as a run's; ``writer``: who writes, for the message),
+    and, unless ``others`` is False, a :class:`UserError` if ``path`` holds the other
+    command's output, whose ``summary.json`` would be replaced (:func:`sims.outputs.
+    other_output`)."""
+    from sims.outputs import other_output
+
+    check_folder(path)
+    other = other_output(path, command) if others else None
+    if other:
+        raise UserError(
+            f"--out {path}: holds {other}; {writer} would replace its summary.json: {hint}"
+        )
+    return path
+
+
 def parse_speeds(text: str) -> list[float]:
     """``"10:60:2"`` (start:stop:step, inclusive; ``"10:60"`` steps by 1) or ``"10,20,35"``
     -> speeds in km/h."""

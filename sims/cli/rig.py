@@ -24,7 +24,7 @@ from hohenheim import ParameterError, TyreParams, load_tyre, rig, shipped_tyres
 from hohenheim import soil as soil_model
 from hohenheim.parameter_tables import PA_PER_BAR
 from sims.analysis.rig_summary import summarise_steer, summarise_sweep
-from sims.cli.arguments import check_folder, folder_argument
+from sims.cli.arguments import check_output_folder, folder_argument
 from sims.cli.help import Formatter
 from sims.errors import UserError
 from sims.standard_tyres import REAR_TYRE
@@ -57,21 +57,6 @@ def check_range(
         interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
         raise UserError(f"{option} = {value:g}: must lie in {interval}{' ' + unit if unit else ''}")
     return value
-
-
-def _out_folder(out: Path) -> Path:
-    """``--out`` checked (:func:`sims.cli.arguments.check_folder`) and not a sweep's folder,
-    whose ``summary.json`` the rig's would replace."""
-    from sims.outputs import other_output
-
-    check_folder(out)
-    other = other_output(out, "run")
-    if other:
-        raise UserError(
-            f"--out {out}: holds {other}; the rig would replace its summary.json: choose another "
-            "--out"
-        )
-    return out
 
 
 def load_tyre_option(name_or_path: str, option: str = "--tyre") -> TyreParams:
@@ -236,7 +221,7 @@ def _report(title: str, lines: list[str], paths: tuple[Path, Path]) -> None:
 
 def cmd_steer_ramp(args: argparse.Namespace) -> int:
     """``rig steer-ramp``: pulled wheel, slip angle ramped at a steering rate, then held."""
-    _out_folder(args.out)  # before any work
+    check_output_folder(args.out, "run", "the rig")  # before any work
     tyre, load, dt, pressure, soil = _common(args)
     speed = _speed(args.speed_kmh)
     rate = check_range("--steer-rate-deg-s", args.steer_rate_deg_s, 0.0, 360.0, "deg/s", True)
@@ -261,7 +246,7 @@ def cmd_steer_ramp(args: argparse.Namespace) -> int:
 
 def cmd_slip_sweep(args: argparse.Namespace) -> int:
     """``rig slip-sweep``: constant slip angle, slip swept linearly in time."""
-    _out_folder(args.out)  # before any work
+    check_output_folder(args.out, "run", "the rig")  # before any work
     tyre, load, dt, pressure, soil = _common(args)
     speed = _speed(args.speed_kmh)
     angle = check_range("--slip-angle-deg", args.slip_angle_deg, -80.0, 80.0, "deg")
@@ -337,7 +322,7 @@ def _replay_pressure(
 
 def cmd_csv(args: argparse.Namespace) -> int:
     """``rig csv``: replay a measurement file (t, v_x, v_y, omega, F_z in SI units)."""
-    _out_folder(args.out)  # before any work
+    check_output_folder(args.out, "run", "the rig")  # before any work
     tyre = load_tyre_option(args.tyre)
     inputs = rig.read_measurement(args.file)
     pressure = _replay_pressure(args, tyre, inputs.pressure)
@@ -378,7 +363,7 @@ def cmd_cleat(args: argparse.Namespace) -> int:
     from sims.recording import SUMMARY_NAME, open_writer
     from sims.viz.cleat_plot import plot_cleat  # matplotlib only when plotting
 
-    _out_folder(args.out)  # before any work
+    check_output_folder(args.out, "run", "the rig")  # before any work
     tyre, load, dt, _, soil = _common(args)
     if soil is not None:
         raise UserError("rig cleat: --soil: the cleat stands on rigid ground; leave the soil out")

@@ -22,7 +22,7 @@ from typing import Any
 
 from sims.cli.arguments import (
     add_scenario_arguments,
-    check_folder,
+    check_output_folder,
     check_writable,
     folder_argument,
     seconds_option,
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its outputs."""
     if args.video is not None:  # before any work: a video that cannot be made is said now
         _check_video(args.video)
-    from sims.outputs import folder_lock, other_output
+    from sims.outputs import folder_lock
 
     overrides = list(args.overrides)
     if args.duration_s is not None:
@@ -98,13 +98,7 @@ def run(args: argparse.Namespace) -> int:
     from sims.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, overrides)
-    out = check_folder(args.out or Path("out") / "run" / scenario.name)
-    other = other_output(out, "run")
-    if other:  # its summary.json would be replaced
-        raise UserError(
-            f"--out {out}: holds {other}; a run would replace its summary.json: choose another "
-            "--out"
-        )
+    out = check_output_folder(args.out or Path("out") / "run" / scenario.name, "run", "a run")
     with folder_lock(out):
         return _run_locked(args, scenario, overrides, out)
 

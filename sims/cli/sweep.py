@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 from sims.cli import PROG
 from sims.cli.arguments import (
     add_scenario_arguments,
-    check_folder,
+    check_output_folder,
     folder_argument,
     seconds_option,
 )
@@ -266,7 +266,7 @@ def run(args: argparse.Namespace) -> int:
     from sims.analysis.grid import grid
     from sims.cli.arguments import parse_speeds, parse_vary
     from sims.cli.timings import Timings
-    from sims.outputs import confirm_work, folder_lock, other_output
+    from sims.outputs import confirm_work, folder_lock
     from sims.scenario import load_scenario
 
     timings = Timings(args.timings)
@@ -291,16 +291,14 @@ def run(args: argparse.Namespace) -> int:
         work = f"sweep {scenario.name}: {count} point(s)"
         confirm_work(work, count, MAX_SWEEP_POINTS, lambda n: f"{n:g} points", args.yes)
         print(work + f" into {out}", flush=True)
-    out = check_folder(out)  # before any work; created only once the count is agreed
-    # A folder with a sweep already is the sweep's own checks' (resume, overwrite).
+    # Before any work; created only once the count is agreed. A folder with a sweep already is
+    # the sweep's own checks' (resume, overwrite).
     ours = args.runup or args.overwrite or (out / "sweep.json").exists()
-    other = None if ours else other_output(out, "sweep")
-    if other:  # its summary.json would be replaced
-        raise UserError(
-            f"--out {out}: holds {other}; a sweep would replace its summary.json: choose "
-            "another --out (--overwrite writes the sweep into it all the same, the run's "
-            "summary.json lost)"
-        )
+    hint = (
+        "choose another --out (--overwrite writes the sweep into it all the same, the run's "
+        "summary.json lost)"
+    )
+    out = check_output_folder(out, "sweep", "a sweep", hint, others=not ours)
     _check_combinations(scenario, varies)
     timings.mark("scenario, grid, checks")
     with folder_lock(out):
