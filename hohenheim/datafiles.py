@@ -13,6 +13,7 @@ variable ``TRACTOR_SIM_MAX_FILE_BYTES`` says otherwise), checked before it is op
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import stat
@@ -95,6 +96,16 @@ def read_bytes(path: str | Path, kind: str, error: type[Exception]) -> bytes:
 
 
 _COLUMN_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,31}$")
+
+
+def finite_cell(text: str) -> float | None:
+    """A table cell (CSV) as a finite number, or None where it is not one (text, empty, NaN,
+    infinite); the readers say which file, row and column."""
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
 
 
 def header_text(names: list[str]) -> str:

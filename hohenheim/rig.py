@@ -27,7 +27,7 @@ from hohenheim import curves, kernel_tables
 from hohenheim import kernel as k
 from hohenheim import soil as sl
 from hohenheim.cache import drop_stale_cache
-from hohenheim.datafiles import header_text, read_text
+from hohenheim.datafiles import finite_cell, header_text, read_text
 from hohenheim.model import pack_params
 from hohenheim.parameter_tables import PRESSURE_RANGE
 from hohenheim.params import SCHEMA, ParameterError, TyreParams
@@ -292,11 +292,8 @@ def read_measurement(path: str | Path) -> RigInputs:
         numbers.append(number)
         if pressure_at is not None:
             text = cells[pressure_at].strip()
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
+            value = finite_cell(text)
+            if value is None:
                 raise ParameterError(
                     f"{path}: row {number}, column {PRESSURE_COLUMN}: {text!r} is not a finite "
                     "number"

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hohenheim.datafiles import header_text, read_text
+from hohenheim.datafiles import finite_cell, header_text, read_text
 from sims.terrain import Terrain, TerrainError, flat
 
 __all__ = ["ISO8608_GD_N0", "bump", "combine", "iso8608", "profile_csv"]
@@ -318,11 +318,8 @@ def _parse_profile_row(
                 f"{name!r} as column {index + 1}; missing: {name}"
             )
         text = values[index].strip()
-        try:
-            number = float(text)
-        except ValueError:
-            number = math.nan
-        if not math.isfinite(number):
+        number = finite_cell(text)
+        if number is None:
             raise TerrainError(
                 f"{path}, line {line}: column '{name}' has non-numeric value {text!r}"
             )

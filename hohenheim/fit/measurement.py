@@ -24,14 +24,13 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from hohenheim.datafiles import read_text
+from hohenheim.datafiles import finite_cell, read_text
 from hohenheim.params import ParameterError
 from hohenheim.rig import (  # the pressure column: one reading for the rig and the fit
     MEASUREMENT_RANGES,
@@ -113,11 +112,8 @@ def _columns(path: Path, header: list[str], rows: list[list[str]], wanted: list[
                     f"{len(header)} columns; missing: {', '.join(absent)}"
                 )
             cell = row[index[name]].strip()
-            try:
-                value = float(cell)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
+            value = finite_cell(cell)
+            if value is None:
                 raise ParameterError(
                     f"{path}: row {number}, column {name}: {cell!r} is not a finite number"
                 )
