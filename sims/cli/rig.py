@@ -294,30 +294,27 @@ def _replay_pressure(
     given = pressure_option(args, tyre)
     if recorded is None:
         return given
+    used, why = given, " (--pressure-bar)"
     if given is None:
         low, high = tyre.pressure_range()
-        if not math.isfinite(low):  # no tables: the pressure still sets the sinkage on soil
-            return recorded
-        if low <= recorded <= high:
-            return recorded
-        edge = min(max(recorded, low), high)
-        if abs(recorded - edge) > rig.PRESSURE_SPREAD * edge:
+        # Without tables the pressure still sets the sinkage on soil; with them, a hair
+        # beyond their end is held there.
+        used = min(max(recorded, low), high) if math.isfinite(low) else recorded
+        why = ", the end of the tyre's tables"
+        if abs(recorded - used) > rig.PRESSURE_SPREAD * used:
             raise UserError(
                 f"{args.file}: column pressure {recorded / PA_PER_BAR:g} bar lies outside the "
                 f"tyre {tyre.source}'s tables ({low / PA_PER_BAR:g} to {high / PA_PER_BAR:g} "
                 "bar); give --pressure-bar to replay it at another pressure"
             )
+    if used != recorded and (
+        given is None or abs(used - recorded) > rig.PRESSURE_SPREAD * recorded
+    ):
         print(
             f"note: {args.file} was recorded at {recorded / PA_PER_BAR:g} bar (its column "
-            f"pressure); replayed at {edge / PA_PER_BAR:g} bar, the end of the tyre's tables"
+            f"pressure); replayed at {used / PA_PER_BAR:g} bar{why}"
         )
-        return edge
-    if abs(given - recorded) > rig.PRESSURE_SPREAD * recorded:
-        print(
-            f"note: {args.file} was recorded at {recorded / PA_PER_BAR:g} bar (its column "
-            f"pressure); replayed at {given / PA_PER_BAR:g} bar (--pressure-bar)"
-        )
-    return given
+    return used
 
 
 def cmd_csv(args: argparse.Namespace) -> int:
