@@ -169,22 +169,33 @@ def default_load(size: Designation, pressure: float, ref: Reference | None = Non
     return ref.deflection_fraction * size.section_height * vertical_stiffness(size, pressure)
 
 
+class ConditionError(ParameterError):
+    """A one-line error in the estimate's conditions; ``about`` names what it concerns: the
+    operating ``"pressure"`` or ``"load"``, their ``"... nodes"``, or both (``"pressure and
+    its nodes"``), so a caller can name its own options."""
+
+    def __init__(self, message: str, about: str) -> None:
+        super().__init__(message)
+        self.about = about
+
+
 def _checked_nodes(
     what: str, values: Sequence[float], bounds: tuple[float, float], per_unit: float, unit: str
 ) -> tuple[float, ...]:
     """``values`` (SI) if each is finite, above ``bounds[0]`` and at most ``bounds[1]``, and
-    increasing; else a one-line :class:`ParameterError` in the user's ``unit``."""
+    increasing; else a one-line :class:`ConditionError` in the user's ``unit``."""
     nodes = tuple(float(v) for v in values)
     low, high = (b / per_unit for b in bounds)
     for v in nodes:
         if not (bounds[0] < v <= bounds[1]) or not math.isfinite(v):
-            raise ParameterError(
+            raise ConditionError(
                 f"{what} {v / per_unit:g} {unit} is out of range; allowed above {low:g} up to "
-                f"{high:g} {unit}"
+                f"{high:g} {unit}",
+                what,
             )
     if any(b <= a for a, b in zip(nodes, nodes[1:], strict=False)):
         shown = ", ".join(f"{v / per_unit:g}" for v in nodes)
-        raise ParameterError(f"{what} must be strictly increasing, got {shown} {unit}")
+        raise ConditionError(f"{what} must be strictly increasing, got {shown} {unit}", what)
     return nodes
 
 
@@ -224,12 +235,13 @@ def _default_nodes(
 def _within_nodes(
     what: str, value: float, nodes: Sequence[float], per_unit: float, unit: str
 ) -> None:
-    """A one-line :class:`ParameterError` unless the operating ``value`` lies within its
+    """A one-line :class:`ConditionError` unless the operating ``value`` lies within its
     table ``nodes`` (a table is held, not extrapolated, beyond them)."""
     if not nodes[0] <= value <= nodes[-1]:
-        raise ParameterError(
+        raise ConditionError(
             f"{what} {value / per_unit:g} {unit} lies outside its table nodes "
-            f"{nodes[0] / per_unit:g} to {nodes[-1] / per_unit:g} {unit}; list nodes around it"
+            f"{nodes[0] / per_unit:g} to {nodes[-1] / per_unit:g} {unit}; list nodes around it",
+            f"{what} and its nodes",
         )
 
 

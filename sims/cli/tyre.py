@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 
 from hohenheim.parameter_tables import PA_PER_BAR
-from hohenheim.params import OPTIONAL, SCHEMA, ParameterError, TyreParams
+from hohenheim.params import OPTIONAL, SCHEMA, TyreParams
 from sims.cli.arguments import check_writable
 from sims.cli.help import Formatter, command_description
 from sims.errors import UserError
@@ -85,18 +85,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     compare.set_defaults(func=run_compare)
 
 
-#: How :func:`hohenheim.estimate.conditions`' errors start, and the option each is about.
-CONDITION_OPTIONS = (
-    ("pressure nodes", "--pressures-bar"),
-    ("load nodes", "--loads-n"),
-    ("pressure ", "--pressure-bar"),
-    ("load ", "--load-n"),
-)
+#: The options of what an error in :func:`hohenheim.estimate.conditions` is about.
+CONDITION_OPTIONS = {
+    "pressure": "--pressure-bar",
+    "load": "--load-n",
+    "pressure nodes": "--pressures-bar",
+    "load nodes": "--loads-n",
+    "pressure and its nodes": "--pressure-bar, --pressures-bar",
+    "load and its nodes": "--load-n, --loads-n",
+}
 
 
 def run_new(args: argparse.Namespace) -> int:
     """Write the estimated tyre file."""
-    from hohenheim.estimate import estimate_text
+    from hohenheim.estimate import ConditionError, estimate_text
     from sims.cli.fit import _nodes
 
     out = check_writable(args.out, "--out")
@@ -109,16 +111,8 @@ def run_new(args: argparse.Namespace) -> int:
             pressures=_nodes("--pressures-bar", args.pressures_bar, PA_PER_BAR),
             loads=_nodes("--loads-n", args.loads_n, 1.0),
         )
-    except ParameterError as err:  # the conditions' errors name the option they came from
-        message = str(err)
-        if " lies outside its table nodes" in message:  # the operating point and its nodes
-            what = "pressure" if message.startswith("pressure") else "load"
-            options = {"pressure": "--pressure-bar, --pressures-bar", "load": "--load-n, --loads-n"}
-            raise UserError(f"{options[what]}: {message}") from None
-        for start, option in CONDITION_OPTIONS:
-            if message.startswith(start):
-                raise UserError(f"{option}: {message}") from None
-        raise
+    except ConditionError as err:  # named by the options it is about
+        raise UserError(f"{CONDITION_OPTIONS[err.about]}: {err}") from None
     out.write_text(text)
     print(f"{args.size}: wrote {out} (every value an estimate or assumption, source beside it)")
     return 0
